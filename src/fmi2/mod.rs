@@ -1,1 +1,893 @@
-//! (under construction)
+//! The FMI 2.0 co-simulation API: every function of `fmi2Functions.h` for CS, and the
+//! only `extern "C"` and `unsafe` code of the crate.
+//!
+//! Each exported function does three things and nothing else: turn the C arguments into
+//! safe Rust values (refusing null pointers and invalid strings with a log line), run the
+//! call on the instance inside `catch_unwind` so no panic crosses the boundary, and map the
+//! result to an `fmi2Status`. The state machine is in [`state_machine`], the instance and
+//! its dispatch to the model in [`instance`], the serialized states in [`fmu_state`].
+//!
+//! One shared library serves the three FMUs: `fmi2Instantiate` picks the model whose GUID
+//! the master passes (each FMU's description carries its own GUID), so a binary can never
+//! run with a description it was not built from.
+
+pub mod fmu_state;
+pub mod instance;
+pub mod logger;
+pub mod state_machine;
+pub mod status;
+pub mod types;
+
+use crate::model::{Environment, Model};
+use instance::{Component, FmuStateBox, Instance, STATE_MAGIC};
+use logger::Logger;
+use state_machine::Call;
+use status::Status;
+use std::ffi::{c_char, c_int, CStr};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::PathBuf;
+use types::*;
+
+/// The models this library implements, found by GUID at instantiation.
+struct ModelEntry {
+    identifier: &'static str,
+    guid: &'static str,
+    categories: &'static [&'static str],
+    create: fn(Environment, Logger) -> Box<dyn Component>,
+}
+
+fn create<M: Model>(env: Environment, logger: Logger) -> Box<dyn Component> {
+    Box::new(Instance::<M>::new(env, logger))
+}
+
+fn entry<M: Model>() -> ModelEntry {
+    ModelEntry {
+        identifier: M::MODEL_IDENTIFIER,
+        guid: M::GUID,
+        categories: M::LOG_CATEGORIES,
+        create: create::<M>,
+    }
+}
+
+fn models() -> [ModelEntry; 3] {
+    [
+        entry::<crate::fmu::quad_plant::QuadPlant>(),
+        entry::<crate::fmu::quad_controller::QuadController>(),
+        entry::<crate::fmu::rint_battery::RintBattery>(),
+    ]
+}
+
+/// What `fmi2Component` points to.
+struct Handle {
+    magic: u64,
+    component: Box<dyn Component>,
+}
+
+const HANDLE_MAGIC: u64 = 0x5146_4d55_494e_5354;
+
+fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
+/// # Safety
+/// `c` is null or a pointer returned by `fmi2Instantiate` and not yet freed.
+unsafe fn handle<'a>(c: Fmi2Component) -> Option<&'a mut Handle> {
+    // SAFETY: per the caller's contract the pointer is null or a live Handle.
+    let h = unsafe { (c as *mut Handle).as_mut()? };
+    (h.magic == HANDLE_MAGIC).then_some(h)
+}
+
+/// Runs `f` on the instance behind `c` after the state-machine check for `call`, with
+/// panics caught and turned into fmi2Error.
+///
+/// # Safety
+/// As [`handle`].
+unsafe fn run(
+    c: Fmi2Component,
+    function: &'static str,
+    call: Call,
+    f: impl FnOnce(&mut dyn Component) -> Status,
+) -> Fmi2StatusRaw {
+    // SAFETY: forwarded contract.
+    let Some(h) = (unsafe { handle(c) }) else {
+        return Status::Error.raw();
+    };
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        if let Err(s) = h.component.check_call(call, function) {
+            return s;
+        }
+        f(&mut *h.component)
+    }));
+    match r {
+        Ok(s) => s.raw(),
+        Err(p) => {
+            let msg = format!("{function}: internal error: {}", panic_message(&*p));
+            let _ = catch_unwind(AssertUnwindSafe(|| h.component.fail(&msg)));
+            Status::Error.raw()
+        }
+    }
+}
+
+/// A slice from a C array, `None` for a null pointer with a non-zero length.
+///
+/// # Safety
+/// A non-null `p` points to `n` valid elements.
+unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+    if n == 0 {
+        Some(&[])
+    } else if p.is_null() {
+        None
+    } else {
+        // SAFETY: the caller promises n valid elements.
+        Some(unsafe { std::slice::from_raw_parts(p, n) })
+    }
+}
+
+/// # Safety
+/// As [`slice`], for writing.
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+    if n == 0 {
+        Some(&mut [])
+    } else if p.is_null() {
+        None
+    } else {
+        // SAFETY: the caller promises n valid, exclusively ours elements.
+        Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
+    }
+}
+
+/// # Safety
+/// `s` is null or a NUL-terminated string.
+unsafe fn string(s: *const c_char) -> Option<Result<String, String>> {
+    if s.is_null() {
+        return None;
+    }
+    // SAFETY: the caller promises a NUL-terminated string.
+    let c = unsafe { CStr::from_ptr(s) };
+    Some(c.to_str().map(str::to_owned).map_err(|e| format!("string is not UTF-8: {e}")))
+}
+
+fn null_array(c: &mut dyn Component, function: &str, what: &str, n: usize) -> Status {
+    c.fail(&format!("{function}: {what} is a null pointer but nvr = {n}"))
+}
+
+/// The directory a `fmuResourceLocation` URI names (`file:///a/b`, `file:/a/b`,
+/// `file://localhost/a/b`, percent-encoded), or `None` for anything else.
+pub fn resource_dir_from_uri(uri: &str) -> Option<PathBuf> {
+    let rest = uri.strip_prefix("file:")?;
+    let path = if let Some(r) = rest.strip_prefix("//") {
+        let slash = r.find('/')?;
+        let host = &r[..slash];
+        if !(host.is_empty() || host == "localhost") {
+            return None;
+        }
+        &r[slash..]
+    } else {
+        rest
+    };
+    let bytes = path.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' {
+            let hex = std::str::from_utf8(bytes.get(i + 1..i + 3)?).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    Some(PathBuf::from(String::from_utf8(out).ok()?))
+}
+
+// ---------------------------------------------------------------------------------------
+// Inquire version numbers and set debug logging
+// ---------------------------------------------------------------------------------------
+
+#[no_mangle]
+pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetVersion() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetDebugLogging(
+    c: Fmi2Component,
+    logging_on: Fmi2Boolean,
+    n_categories: usize,
+    categories: *const Fmi2String,
+) -> Fmi2StatusRaw {
+    // SAFETY: FMI calling contract for the arguments.
+    unsafe {
+        run(c, "fmi2SetDebugLogging", Call::SetDebugLogging, |comp| {
+            let Some(cats) = slice(categories, n_categories) else {
+                return null_array(comp, "fmi2SetDebugLogging", "categories", n_categories);
+            };
+            let mut names = Vec::with_capacity(cats.len());
+            for p in cats {
+                match string(*p) {
+                    Some(Ok(s)) => names.push(s),
+                    _ => {
+                        comp.logger()
+                            .error("fmi2SetDebugLogging: a category is null or not UTF-8");
+                        return Status::Error;
+                    }
+                }
+            }
+            comp.set_debug_logging(logging_on != FMI2_FALSE, &names)
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Creation and destruction
+// ---------------------------------------------------------------------------------------
+
+/// # Safety
+/// FMI 2.0 calling contract: strings are null or NUL-terminated, `functions` is null or
+/// valid for the instance's life.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Instantiate(
+    instance_name: Fmi2String,
+    fmu_type: c_int,
+    fmu_guid: Fmi2String,
+    fmu_resource_location: Fmi2String,
+    functions: *const CallbackFunctions,
+    _visible: Fmi2Boolean,
+    logging_on: Fmi2Boolean,
+) -> Fmi2Component {
+    let r = catch_unwind(|| {
+        // SAFETY: FMI contract: null or valid for the instance's life.
+        let functions = unsafe { functions.as_ref() };
+        let (callback, env) = functions
+            .map(|f| (f.logger, f.component_environment))
+            .unwrap_or((None, std::ptr::null_mut()));
+        // SAFETY: FMI contract: null or NUL-terminated.
+        let name = match unsafe { string(instance_name) } {
+            Some(Ok(n)) => n,
+            _ => String::from("?"),
+        };
+        let early = |msg: &str| {
+            Logger::new(callback, env, &name, &[], false).error(&format!("fmi2Instantiate: {msg}"));
+            std::ptr::null_mut()
+        };
+        if functions.is_none() {
+            return early("functions is a null pointer");
+        }
+        if instance_name.is_null() {
+            return early("instanceName is a null pointer");
+        }
+        if fmu_type != FMI2_CO_SIMULATION {
+            return early("this FMU implements co-simulation only (fmuType must be fmi2CoSimulation)");
+        }
+        // SAFETY: FMI contract.
+        let guid = match unsafe { string(fmu_guid) } {
+            Some(Ok(g)) => g,
+            _ => return early("fmuGUID is null or not UTF-8"),
+        };
+        let all = models();
+        let Some(m) = all.iter().find(|m| m.guid == guid) else {
+            let known: Vec<String> = all.iter().map(|m| format!("{} {}", m.identifier, m.guid)).collect();
+            return early(&format!(
+                "GUID {guid} matches no model of this binary (it implements {}); the \
+                 modelDescription.xml and the binary come from different builds",
+                known.join(", ")
+            ));
+        };
+        // SAFETY: FMI contract.
+        let resource_dir = match unsafe { string(fmu_resource_location) } {
+            Some(Ok(uri)) => resource_dir_from_uri(&uri),
+            _ => None,
+        };
+        let logger = Logger::new(callback, env, &name, m.categories, logging_on != FMI2_FALSE);
+        if resource_dir.is_none() {
+            logger.log(
+                Status::Warning,
+                logger::CAT_WARNING,
+                "fmi2Instantiate: no usable fmuResourceLocation (a file: URI); resource files \
+                 must then be given by absolute path",
+            );
+        }
+        let env_rust = Environment {
+            resource_dir,
+            instance_name: name.clone(),
+        };
+        let handle = Box::new(Handle {
+            magic: HANDLE_MAGIC,
+            component: (m.create)(env_rust, logger),
+        });
+        Box::into_raw(handle) as Fmi2Component
+    });
+    r.unwrap_or(std::ptr::null_mut())
+}
+
+/// # Safety
+/// `c` is null or a live instance; it is invalid afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
+    // SAFETY: FMI contract.
+    let Some(h) = (unsafe { handle(c) }) else {
+        return;
+    };
+    h.magic = 0;
+    // SAFETY: the pointer came from Box::into_raw in fmi2Instantiate and is freed once.
+    let b = unsafe { Box::from_raw(h as *mut Handle) };
+    let _ = catch_unwind(AssertUnwindSafe(move || drop(b)));
+}
+
+// ---------------------------------------------------------------------------------------
+// Initialization, termination, reset
+// ---------------------------------------------------------------------------------------
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetupExperiment(
+    c: Fmi2Component,
+    _tolerance_defined: Fmi2Boolean,
+    _tolerance: Fmi2Real,
+    start_time: Fmi2Real,
+    stop_time_defined: Fmi2Boolean,
+    stop_time: Fmi2Real,
+) -> Fmi2StatusRaw {
+    let stop = (stop_time_defined != FMI2_FALSE).then_some(stop_time);
+    // SAFETY: FMI contract.
+    unsafe { run(c, "fmi2SetupExperiment", Call::SetupExperiment, |i| i.setup_experiment(start_time, stop)) }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe { run(c, "fmi2EnterInitializationMode", Call::EnterInitializationMode, |i| i.enter_initialization_mode()) }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe { run(c, "fmi2ExitInitializationMode", Call::ExitInitializationMode, |i| i.exit_initialization_mode()) }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Terminate(c: Fmi2Component) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe { run(c, "fmi2Terminate", Call::Terminate, |i| i.terminate()) }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2Reset(c: Fmi2Component) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe { run(c, "fmi2Reset", Call::Reset, |i| i.reset()) }
+}
+
+// ---------------------------------------------------------------------------------------
+// Getting and setting variable values
+// ---------------------------------------------------------------------------------------
+
+macro_rules! getter {
+    ($name:ident, $fname:literal, $cty:ty, $method:ident) => {
+        /// # Safety
+        /// FMI 2.0 calling contract: arrays of `nvr` elements.
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(
+            c: Fmi2Component,
+            vr: *const Fmi2ValueReference,
+            nvr: usize,
+            value: *mut $cty,
+        ) -> Fmi2StatusRaw {
+            // SAFETY: FMI contract for the arrays.
+            unsafe {
+                run(c, $fname, Call::Get, |i| {
+                    let Some(vr) = slice(vr, nvr) else { return null_array(i, $fname, "vr", nvr) };
+                    let Some(out) = slice_mut(value, nvr) else { return null_array(i, $fname, "value", nvr) };
+                    i.$method(vr, out)
+                })
+            }
+        }
+    };
+}
+
+macro_rules! setter {
+    ($name:ident, $fname:literal, $cty:ty, $method:ident) => {
+        /// # Safety
+        /// FMI 2.0 calling contract: arrays of `nvr` elements.
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(
+            c: Fmi2Component,
+            vr: *const Fmi2ValueReference,
+            nvr: usize,
+            value: *const $cty,
+        ) -> Fmi2StatusRaw {
+            // SAFETY: FMI contract for the arrays.
+            unsafe {
+                run(c, $fname, Call::Set, |i| {
+                    let Some(vr) = slice(vr, nvr) else { return null_array(i, $fname, "vr", nvr) };
+                    let Some(v) = slice(value, nvr) else { return null_array(i, $fname, "value", nvr) };
+                    i.$method(vr, v)
+                })
+            }
+        }
+    };
+}
+
+getter!(fmi2GetReal, "fmi2GetReal", Fmi2Real, get_real);
+getter!(fmi2GetInteger, "fmi2GetInteger", Fmi2Integer, get_integer);
+setter!(fmi2SetReal, "fmi2SetReal", Fmi2Real, set_real);
+setter!(fmi2SetInteger, "fmi2SetInteger", Fmi2Integer, set_integer);
+
+/// # Safety
+/// FMI 2.0 calling contract: arrays of `nvr` elements.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetBoolean(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *mut Fmi2Boolean,
+) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract for the arrays.
+    unsafe {
+        run(c, "fmi2GetBoolean", Call::Get, |i| {
+            let Some(vr) = slice(vr, nvr) else { return null_array(i, "fmi2GetBoolean", "vr", nvr) };
+            let Some(out) = slice_mut(value, nvr) else {
+                return null_array(i, "fmi2GetBoolean", "value", nvr);
+            };
+            let mut b = vec![false; nvr];
+            let s = i.get_boolean(vr, &mut b);
+            for (o, x) in out.iter_mut().zip(&b) {
+                *o = if *x { FMI2_TRUE } else { FMI2_FALSE };
+            }
+            s
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract: arrays of `nvr` elements.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetBoolean(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *const Fmi2Boolean,
+) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract for the arrays.
+    unsafe {
+        run(c, "fmi2SetBoolean", Call::Set, |i| {
+            let Some(vr) = slice(vr, nvr) else { return null_array(i, "fmi2SetBoolean", "vr", nvr) };
+            let Some(v) = slice(value, nvr) else { return null_array(i, "fmi2SetBoolean", "value", nvr) };
+            let b: Vec<bool> = v.iter().map(|x| *x != FMI2_FALSE).collect();
+            i.set_boolean(vr, &b)
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract: arrays of `nvr` elements. The returned strings stay valid
+/// until the next call on this instance.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetString(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *mut Fmi2String,
+) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract for the arrays.
+    unsafe {
+        run(c, "fmi2GetString", Call::Get, |i| {
+            let Some(vr) = slice(vr, nvr) else { return null_array(i, "fmi2GetString", "vr", nvr) };
+            let Some(out) = slice_mut(value, nvr) else {
+                return null_array(i, "fmi2GetString", "value", nvr);
+            };
+            i.get_string(vr, out)
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract: arrays of `nvr` elements, NUL-terminated strings.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetString(
+    c: Fmi2Component,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    value: *const Fmi2String,
+) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract for the arrays and strings.
+    unsafe {
+        run(c, "fmi2SetString", Call::Set, |i| {
+            let Some(vr) = slice(vr, nvr) else { return null_array(i, "fmi2SetString", "vr", nvr) };
+            let Some(v) = slice(value, nvr) else { return null_array(i, "fmi2SetString", "value", nvr) };
+            let mut strings = Vec::with_capacity(nvr);
+            for (r, p) in vr.iter().zip(v) {
+                match string(*p) {
+                    Some(Ok(s)) => strings.push(s),
+                    Some(Err(e)) => return i.fail(&format!("fmi2SetString: value reference {r}: {e}")),
+                    None => return i.fail(&format!("fmi2SetString: value reference {r}: null string")),
+                }
+            }
+            i.set_string(vr, &strings)
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// FMU state
+// ---------------------------------------------------------------------------------------
+
+/// # Safety
+/// `s` is null or a pointer returned by this library's fmi2GetFMUstate or
+/// fmi2DeSerializeFMUstate and not freed.
+unsafe fn state_box<'a>(s: Fmi2FmuState) -> Option<&'a mut FmuStateBox> {
+    // SAFETY: caller's contract.
+    let b = unsafe { (s as *mut FmuStateBox).as_mut()? };
+    (b.magic == STATE_MAGIC).then_some(b)
+}
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe {
+        run(c, "fmi2GetFMUstate", Call::FmuState, |i| {
+            let Some(slot) = state.as_mut() else {
+                return i.fail("fmi2GetFMUstate: FMUstate is a null pointer");
+            };
+            let reuse = if slot.is_null() {
+                None
+            } else {
+                match state_box(*slot) {
+                    Some(b) => Some(b),
+                    None => return i.fail("fmi2GetFMUstate: *FMUstate is not a state of this library"),
+                }
+            };
+            match i.get_fmu_state(reuse) {
+                Ok(Some(b)) => {
+                    *slot = Box::into_raw(Box::new(b)) as Fmi2FmuState;
+                    Status::Ok
+                }
+                Ok(None) => Status::Ok,
+                Err(s) => s,
+            }
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe {
+        run(c, "fmi2SetFMUstate", Call::FmuState, |i| match state_box(state) {
+            Some(b) => i.set_fmu_state(b),
+            None => i.fail("fmi2SetFMUstate: FMUstate is null or not a state of this library"),
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe {
+        run(c, "fmi2FreeFMUstate", Call::FmuState, |i| {
+            let Some(slot) = state.as_mut() else { return Status::Ok };
+            if slot.is_null() {
+                return Status::Ok;
+            }
+            let Some(b) = state_box(*slot) else {
+                return i.fail("fmi2FreeFMUstate: *FMUstate is not a state of this library");
+            };
+            b.magic = 0;
+            drop(Box::from_raw(b as *mut FmuStateBox));
+            *slot = std::ptr::null_mut();
+            Status::Ok
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+    c: Fmi2Component,
+    state: Fmi2FmuState,
+    size: *mut usize,
+) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe {
+        run(c, "fmi2SerializedFMUstateSize", Call::FmuState, |i| {
+            let Some(b) = state_box(state) else {
+                return i.fail("fmi2SerializedFMUstateSize: FMUstate is null or not a state of this library");
+            };
+            let Some(size) = size.as_mut() else {
+                return i.fail("fmi2SerializedFMUstateSize: size is a null pointer");
+            };
+            match i.serialize_fmu_state(b) {
+                Ok(bytes) => {
+                    *size = bytes.len();
+                    Status::Ok
+                }
+                Err(s) => s,
+            }
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract: `serialized` has room for `size` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SerializeFMUstate(
+    c: Fmi2Component,
+    state: Fmi2FmuState,
+    serialized: *mut Fmi2Byte,
+    size: usize,
+) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe {
+        run(c, "fmi2SerializeFMUstate", Call::FmuState, |i| {
+            let Some(b) = state_box(state) else {
+                return i.fail("fmi2SerializeFMUstate: FMUstate is null or not a state of this library");
+            };
+            let bytes = match i.serialize_fmu_state(b) {
+                Ok(bytes) => bytes,
+                Err(s) => return s,
+            };
+            if size < bytes.len() {
+                return i.fail(&format!(
+                    "fmi2SerializeFMUstate: the buffer has {size} bytes, the state needs {} \
+                     (ask fmi2SerializedFMUstateSize)",
+                    bytes.len()
+                ));
+            }
+            let Some(out) = slice_mut(serialized as *mut u8, bytes.len()) else {
+                return i.fail("fmi2SerializeFMUstate: serializedState is a null pointer");
+            };
+            out.copy_from_slice(&bytes);
+            Status::Ok
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract: `serialized` holds `size` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+    c: Fmi2Component,
+    serialized: *const Fmi2Byte,
+    size: usize,
+    state: *mut Fmi2FmuState,
+) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe {
+        run(c, "fmi2DeSerializeFMUstate", Call::FmuState, |i| {
+            let Some(bytes) = slice(serialized as *const u8, size) else {
+                return i.fail("fmi2DeSerializeFMUstate: serializedState is a null pointer");
+            };
+            let Some(slot) = state.as_mut() else {
+                return i.fail("fmi2DeSerializeFMUstate: FMUstate is a null pointer");
+            };
+            let fresh = match i.deserialize_fmu_state(bytes) {
+                Ok(b) => b,
+                Err(s) => return s,
+            };
+            match state_box(*slot) {
+                Some(old) => *old = fresh,
+                None => *slot = Box::into_raw(Box::new(fresh)) as Fmi2FmuState,
+            }
+            Status::Ok
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Derivatives: declared unsupported in the description
+// ---------------------------------------------------------------------------------------
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
+    c: Fmi2Component,
+    _v_unknown: *const Fmi2ValueReference,
+    _n_unknown: usize,
+    _v_known: *const Fmi2ValueReference,
+    _n_known: usize,
+    _dv_known: *const Fmi2Real,
+    _dv_unknown: *mut Fmi2Real,
+) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe {
+        run(c, "fmi2GetDirectionalDerivative", Call::GetDirectionalDerivative, |i| {
+            i.logger().error(
+                "fmi2GetDirectionalDerivative: not provided (providesDirectionalDerivative is false)",
+            );
+            Status::Error
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+    c: Fmi2Component,
+    _vr: *const Fmi2ValueReference,
+    _nvr: usize,
+    _order: *const Fmi2Integer,
+    _value: *const Fmi2Real,
+) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe {
+        run(c, "fmi2SetRealInputDerivatives", Call::SetRealInputDerivatives, |i| {
+            i.logger().error(
+                "fmi2SetRealInputDerivatives: inputs are held constant over a step \
+                 (canInterpolateInputs is false)",
+            );
+            Status::Error
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+    c: Fmi2Component,
+    _vr: *const Fmi2ValueReference,
+    _nvr: usize,
+    _order: *const Fmi2Integer,
+    _value: *mut Fmi2Real,
+) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe {
+        run(c, "fmi2GetRealOutputDerivatives", Call::GetRealOutputDerivatives, |i| {
+            i.logger()
+                .error("fmi2GetRealOutputDerivatives: not provided (maxOutputDerivativeOrder is 0)");
+            Status::Error
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Stepping and status
+// ---------------------------------------------------------------------------------------
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2DoStep(
+    c: Fmi2Component,
+    current_communication_point: Fmi2Real,
+    communication_step_size: Fmi2Real,
+    _no_set_fmu_state_prior_to_current_point: Fmi2Boolean,
+) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe {
+        run(c, "fmi2DoStep", Call::DoStep, |i| {
+            i.do_step(current_communication_point, communication_step_size)
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract. The state check refuses the call: no step is ever pending.
+    unsafe { run(c, "fmi2CancelStep", Call::CancelStep, |_| Status::Error) }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2StatusRaw) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe {
+        run(c, "fmi2GetStatus", Call::GetStatus, |i| {
+            if value.is_null() {
+                return i.fail("fmi2GetStatus: value is a null pointer");
+            }
+            i.get_status(kind)
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetRealStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Real) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe {
+        run(c, "fmi2GetRealStatus", Call::GetStatus, |i| match value.as_mut() {
+            Some(v) => i.get_real_status(kind, v),
+            None => i.fail("fmi2GetRealStatus: value is a null pointer"),
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Integer) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe {
+        run(c, "fmi2GetIntegerStatus", Call::GetStatus, |i| {
+            if value.is_null() {
+                return i.fail("fmi2GetIntegerStatus: value is a null pointer");
+            }
+            i.get_status(kind)
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Boolean) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe {
+        run(c, "fmi2GetBooleanStatus", Call::GetStatus, |i| {
+            let Some(v) = value.as_mut() else {
+                return i.fail("fmi2GetBooleanStatus: value is a null pointer");
+            };
+            let mut b = false;
+            let s = i.get_boolean_status(kind, &mut b);
+            if s == Status::Ok {
+                *v = if b { FMI2_TRUE } else { FMI2_FALSE };
+            }
+            s
+        })
+    }
+}
+
+/// # Safety
+/// FMI 2.0 calling contract.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetStringStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2String) -> Fmi2StatusRaw {
+    // SAFETY: FMI contract.
+    unsafe {
+        run(c, "fmi2GetStringStatus", Call::GetStatus, |i| {
+            if value.is_null() {
+                return i.fail("fmi2GetStringStatus: value is a null pointer");
+            }
+            i.get_status(kind)
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::resource_dir_from_uri;
+    use std::path::PathBuf;
+
+    #[test]
+    fn resource_uris() {
+        assert_eq!(resource_dir_from_uri("file:///a/b%20c/"), Some(PathBuf::from("/a/b c/")));
+        assert_eq!(resource_dir_from_uri("file:/a/b"), Some(PathBuf::from("/a/b")));
+        assert_eq!(resource_dir_from_uri("file://localhost/x"), Some(PathBuf::from("/x")));
+        assert_eq!(resource_dir_from_uri("file://otherhost/x"), None);
+        assert_eq!(resource_dir_from_uri("http://x/y"), None);
+        assert_eq!(resource_dir_from_uri("file:///bad%zz"), None);
+        assert_eq!(resource_dir_from_uri("file:///cut%2"), None);
+    }
+}

@@ -1,0 +1,82 @@
+//! Packaging: one `.fmu` archive per model description.
+
+use crate::{docs, xsd};
+use fmi_description::{guid_of, packaged_xml, ModelDescription};
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use zip::write::SimpleFileOptions;
+
+/// What goes into one FMU besides its description and binary.
+pub struct FmuContent {
+    pub model_identifier: &'static str,
+    /// Extra files for `resources/`: (name inside resources, bytes).
+    pub resources: Vec<(String, Vec<u8>)>,
+}
+
+/// Where things are.
+pub struct Layout {
+    pub project: PathBuf,
+    pub library: PathBuf,
+    pub out_dir: PathBuf,
+}
+
+fn zip_err(e: zip::result::ZipError) -> String {
+    format!("writing the archive: {e}")
+}
+
+/// Checks, validates and packages one FMU; returns the path of the archive written.
+pub fn package(layout: &Layout, content: &FmuContent, schema: &Path) -> Result<PathBuf, String> {
+    let id = content.model_identifier;
+    let src = layout.project.join("modelDescription").join(format!("{id}.xml"));
+    let (md, bytes) = ModelDescription::load(&src).map_err(|e| e.to_string())?;
+    if md.model_name != id {
+        return Err(format!("{}: modelName is '{}', expected '{id}'", src.display(), md.model_name));
+    }
+    let guid = guid_of(&bytes);
+    let xml = packaged_xml(&bytes).map_err(|e| format!("{}: {e}", src.display()))?;
+
+    let staging = layout.out_dir.join(format!("{id}.modelDescription.xml"));
+    std::fs::write(&staging, &xml).map_err(|e| format!("{}: {e}", staging.display()))?;
+    xsd::validate(&staging, schema)?;
+    std::fs::remove_file(&staging).ok();
+
+    let so = std::fs::read(&layout.library)
+        .map_err(|e| format!("cannot read the library {}: {e}", layout.library.display()))?;
+    let fmu_path = layout.out_dir.join(format!("{id}.fmu"));
+    let file = File::create(&fmu_path).map_err(|e| format!("{}: {e}", fmu_path.display()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    // Fixed timestamps: the same sources give the same archive.
+    let opts = SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .last_modified_time(zip::DateTime::default());
+    let mut add = |zip: &mut zip::ZipWriter<File>, name: &str, data: &[u8]| -> Result<(), String> {
+        zip.start_file(name, opts).map_err(zip_err)?;
+        zip.write_all(data).map_err(|e| format!("writing {name}: {e}"))
+    };
+    add(&mut zip, "modelDescription.xml", xml.as_bytes())?;
+    for dir in ["binaries/", "binaries/linux64/", "documentation/", "resources/"] {
+        zip.add_directory(dir, opts).map_err(zip_err)?;
+    }
+    add(&mut zip, &format!("binaries/linux64/{id}.so"), &so)?;
+    add(&mut zip, "documentation/index.html", docs::index_html(&md, &guid).as_bytes())?;
+    let res_dir = layout.project.join("resources").join(id);
+    let mut resources = content.resources.clone();
+    if let Ok(entries) = std::fs::read_dir(&res_dir) {
+        let mut files: Vec<_> = entries.flatten().map(|e| e.path()).filter(|p| p.is_file()).collect();
+        files.sort();
+        for p in files {
+            let name = p.file_name().expect("a file").to_string_lossy().into_owned();
+            let data = std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+            if !resources.iter().any(|(n, _)| n == &name) {
+                resources.push((name, data));
+            }
+        }
+    }
+    resources.sort_by(|a, b| a.0.cmp(&b.0));
+    for (name, data) in &resources {
+        add(&mut zip, &format!("resources/{name}"), data)?;
+    }
+    zip.finish().map_err(zip_err)?;
+    Ok(fmu_path)
+}

@@ -1,0 +1,607 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="QuadController" guid="@GUID@"
+  description="Position control (PD, PID, MRAC, CMRAC, PMRAC), attitude loop, setpoint generator with generalized time and hybrid-automaton mission manager"
+  author="quadfmu developers" version="0.1.0" license="BSD-2-Clause"
+  generationTool="hand-written, checked and packaged by fmu_build"
+  variableNamingConvention="structured" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="QuadController" needsExecutionTool="false"
+    canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false"
+    maxOutputDerivativeOrder="0" canRunAsynchronuously="false"
+    canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true" canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="1"><BaseUnit/></Unit>
+    <Unit name="1/s"><BaseUnit s="-1"/></Unit>
+    <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
+    <Unit name="N.s/m"><BaseUnit kg="1" s="-1"/></Unit>
+    <Unit name="N/m"><BaseUnit kg="1" s="-2"/></Unit>
+    <Unit name="V"><BaseUnit kg="1" m="2" s="-3" A="-1"/></Unit>
+    <Unit name="kg"><BaseUnit kg="1"/></Unit>
+    <Unit name="m"><BaseUnit m="1"/></Unit>
+    <Unit name="m/s"><BaseUnit m="1" s="-1"/></Unit>
+    <Unit name="m/s2"><BaseUnit m="1" s="-2"/></Unit>
+    <Unit name="rad"><BaseUnit rad="1"/></Unit>
+    <Unit name="rad/s"><BaseUnit rad="1" s="-1"/></Unit>
+    <Unit name="s"><BaseUnit s="1"/></Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Mode switches, touchdowns, recharges, saturation and other events of the model"/>
+    <Category name="logStatusWarning" description="Messages with status fmi2Warning: the computation goes on but something is not right"/>
+    <Category name="logStatusDiscard" description="Messages with status fmi2Discard"/>
+    <Category name="logStatusError" description="Messages with status fmi2Error: why a call failed (always logged)"/>
+    <Category name="logStatusFatal" description="Messages with status fmi2Fatal"/>
+    <Category name="logCalls" description="Every FMI function call with the state it found the instance in (verbose)"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0" stopTime="20" stepSize="0.002"/>
+  <ModelVariables>
+    <!-- 1 -->
+    <ScalarVariable name="pos.x" valueReference="1" causality="input" variability="continuous"
+      description="Measured position, NED (x)">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <!-- 2 -->
+    <ScalarVariable name="pos.y" valueReference="2" causality="input" variability="continuous"
+      description="Measured position, NED (y)">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <!-- 3 -->
+    <ScalarVariable name="pos.z" valueReference="3" causality="input" variability="continuous"
+      description="Measured position, NED (z)">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <!-- 4 -->
+    <ScalarVariable name="vel.x" valueReference="4" causality="input" variability="continuous"
+      description="Measured velocity, NED (x)">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <!-- 5 -->
+    <ScalarVariable name="vel.y" valueReference="5" causality="input" variability="continuous"
+      description="Measured velocity, NED (y)">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <!-- 6 -->
+    <ScalarVariable name="vel.z" valueReference="6" causality="input" variability="continuous"
+      description="Measured velocity, NED (z)">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <!-- 7 -->
+    <ScalarVariable name="att.w" valueReference="7" causality="input" variability="continuous"
+      description="Measured attitude quaternion, body to NED (w); an all-zero quaternion means no measurement yet">
+      <Real unit="1" start="1.0"/>
+    </ScalarVariable>
+    <!-- 8 -->
+    <ScalarVariable name="att.x" valueReference="8" causality="input" variability="continuous"
+      description="Measured attitude quaternion, body to NED (x)">
+      <Real unit="1" start="0.0"/>
+    </ScalarVariable>
+    <!-- 9 -->
+    <ScalarVariable name="att.y" valueReference="9" causality="input" variability="continuous"
+      description="Measured attitude quaternion, body to NED (y)">
+      <Real unit="1" start="0.0"/>
+    </ScalarVariable>
+    <!-- 10 -->
+    <ScalarVariable name="att.z" valueReference="10" causality="input" variability="continuous"
+      description="Measured attitude quaternion, body to NED (z)">
+      <Real unit="1" start="0.0"/>
+    </ScalarVariable>
+    <!-- 11 -->
+    <ScalarVariable name="battery.voltage" valueReference="11" causality="input" variability="continuous"
+      description="Loaded battery voltage (voltage return policy, telemetry)">
+      <Real unit="V" start="0.0"/>
+    </ScalarVariable>
+    <!-- 12 -->
+    <ScalarVariable name="on_ground" valueReference="12" causality="input" variability="discrete"
+      description="Resting on the ground, from the plant">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- 13 -->
+    <ScalarVariable name="charge_complete" valueReference="13" causality="input" variability="discrete"
+      description="Battery restored on the pad, from the plant">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- 14 -->
+    <ScalarVariable name="thrust_cmd" valueReference="14" causality="output" variability="continuous"
+      description="Collective thrust command T_c = |f_d|, eq. (11)">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 15 -->
+    <ScalarVariable name="omega_cmd.x" valueReference="15" causality="output" variability="continuous"
+      description="Body-rate command, FRD (x)">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <!-- 16 -->
+    <ScalarVariable name="omega_cmd.y" valueReference="16" causality="output" variability="continuous"
+      description="Body-rate command, FRD (y)">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <!-- 17 -->
+    <ScalarVariable name="omega_cmd.z" valueReference="17" causality="output" variability="continuous"
+      description="Body-rate command, FRD (z)">
+      <Real unit="rad/s"/>
+    </ScalarVariable>
+    <!-- 18 -->
+    <ScalarVariable name="armed" valueReference="18" causality="output" variability="discrete"
+      description="Arm (true) or disarm the motors">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- 19 -->
+    <ScalarVariable name="att_sp.w" valueReference="19" causality="output" variability="continuous"
+      description="Desired attitude R_d, body to NED (w)">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 20 -->
+    <ScalarVariable name="att_sp.x" valueReference="20" causality="output" variability="continuous"
+      description="Desired attitude R_d, body to NED (x)">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 21 -->
+    <ScalarVariable name="att_sp.y" valueReference="21" causality="output" variability="continuous"
+      description="Desired attitude R_d, body to NED (y)">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 22 -->
+    <ScalarVariable name="att_sp.z" valueReference="22" causality="output" variability="continuous"
+      description="Desired attitude R_d, body to NED (z)">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 23 -->
+    <ScalarVariable name="mode" valueReference="23" causality="output" variability="discrete"
+      description="Mission mode q: -1 take-off, 0 trajectory approach, 1 tracking, 2 landing approach, 3 landing, 4 disarm">
+      <Integer/>
+    </ScalarVariable>
+    <!-- 24 -->
+    <ScalarVariable name="emergency" valueReference="24" causality="output" variability="discrete"
+      description="Emergency-landing flag j">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- 25 -->
+    <ScalarVariable name="t_gen" valueReference="25" causality="output" variability="continuous"
+      description="Generalized time, eq. (36)">
+      <Real unit="s"/>
+    </ScalarVariable>
+    <!-- 26 -->
+    <ScalarVariable name="theta_hat" valueReference="26" causality="output" variability="continuous"
+      description="Estimated thrust loss Delta T_c (newtons, positive when the battery sags)">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 27 -->
+    <ScalarVariable name="thrust_loss_est" valueReference="27" causality="output" variability="continuous"
+      description="Normalized estimate theta_hat / (m g + theta_hat), equals 1 - lambda in hover">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 28 -->
+    <ScalarVariable name="dT_M" valueReference="28" causality="output" variability="continuous"
+      description="Current return threshold Delta T_M, eq. (44)">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 29 -->
+    <ScalarVariable name="sp.pos.x" valueReference="29" causality="output" variability="continuous"
+      description="Position setpoint p_d, eq. (42) (x)">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- 30 -->
+    <ScalarVariable name="sp.pos.y" valueReference="30" causality="output" variability="continuous"
+      description="Position setpoint p_d, eq. (42) (y)">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- 31 -->
+    <ScalarVariable name="sp.pos.z" valueReference="31" causality="output" variability="continuous"
+      description="Position setpoint p_d, eq. (42) (z)">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- 32 -->
+    <ScalarVariable name="sp.vel.x" valueReference="32" causality="output" variability="continuous"
+      description="Velocity setpoint v_d, eq. (40) (x)">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- 33 -->
+    <ScalarVariable name="sp.vel.y" valueReference="33" causality="output" variability="continuous"
+      description="Velocity setpoint v_d, eq. (40) (y)">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- 34 -->
+    <ScalarVariable name="sp.vel.z" valueReference="34" causality="output" variability="continuous"
+      description="Velocity setpoint v_d, eq. (40) (z)">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- 35 -->
+    <ScalarVariable name="sp.acc.x" valueReference="35" causality="output" variability="continuous"
+      description="Acceleration setpoint a_d, eq. (41) (x)">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- 36 -->
+    <ScalarVariable name="sp.acc.y" valueReference="36" causality="output" variability="continuous"
+      description="Acceleration setpoint a_d, eq. (41) (y)">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- 37 -->
+    <ScalarVariable name="sp.acc.z" valueReference="37" causality="output" variability="continuous"
+      description="Acceleration setpoint a_d, eq. (41) (z)">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- 38 -->
+    <ScalarVariable name="ref.pos.x" valueReference="38" causality="output" variability="continuous"
+      description="Reference trajectory p_r(t_gen) (x)">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- 39 -->
+    <ScalarVariable name="ref.pos.y" valueReference="39" causality="output" variability="continuous"
+      description="Reference trajectory p_r(t_gen) (y)">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- 40 -->
+    <ScalarVariable name="ref.pos.z" valueReference="40" causality="output" variability="continuous"
+      description="Reference trajectory p_r(t_gen) (z)">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- 41 -->
+    <ScalarVariable name="tracking_error" valueReference="41" causality="output" variability="continuous"
+      description="|p - p_r(t_gen)|">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- 42 -->
+    <ScalarVariable name="mission_status" valueReference="42" causality="output" variability="discrete"
+      description="Mission status: 0 running, 1 complete, 2 emergency">
+      <Integer/>
+    </ScalarVariable>
+    <!-- 43 -->
+    <ScalarVariable name="return_count" valueReference="43" causality="output" variability="discrete"
+      description="Safe returns started">
+      <Integer/>
+    </ScalarVariable>
+    <!-- 44 -->
+    <ScalarVariable name="mass" valueReference="44" causality="parameter" variability="fixed"
+      description="Vehicle mass m (nominal, as the controller believes it)">
+      <Real unit="kg" min="1e-06" start="0.8"/>
+    </ScalarVariable>
+    <!-- 45 -->
+    <ScalarVariable name="g" valueReference="45" causality="parameter" variability="fixed"
+      description="Gravitational acceleration">
+      <Real unit="m/s2" min="0" start="9.81"/>
+    </ScalarVariable>
+    <!-- 46 -->
+    <ScalarVariable name="controller" valueReference="46" causality="parameter" variability="fixed"
+      description="Position controller: 0 pd, 1 pid, 2 mrac, 3 cmrac, 4 pmrac">
+      <Integer min="0" max="4" start="4"/>
+    </ScalarVariable>
+    <!-- 47 -->
+    <ScalarVariable name="kp.xy" valueReference="47" causality="parameter" variability="fixed"
+      description="Position gain K_p, north and east, eq. (17)">
+      <Real unit="N/m" min="0" start="4.0"/>
+    </ScalarVariable>
+    <!-- 48 -->
+    <ScalarVariable name="kp.z" valueReference="48" causality="parameter" variability="fixed"
+      description="Position gain K_p, down, eq. (17)">
+      <Real unit="N/m" min="0" start="6.0"/>
+    </ScalarVariable>
+    <!-- 49 -->
+    <ScalarVariable name="kv.xy" valueReference="49" causality="parameter" variability="fixed"
+      description="Velocity gain K_v, north and east, eq. (17)">
+      <Real unit="N.s/m" min="0" start="3.0"/>
+    </ScalarVariable>
+    <!-- 50 -->
+    <ScalarVariable name="kv.z" valueReference="50" causality="parameter" variability="fixed"
+      description="Velocity gain K_v, down, eq. (17)">
+      <Real unit="N.s/m" min="0" start="4.0"/>
+    </ScalarVariable>
+    <!-- 51 -->
+    <ScalarVariable name="ki.xy" valueReference="51" causality="parameter" variability="fixed"
+      description="Integral gain of the PID comparison, north and east">
+      <Real unit="N/m" min="0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 52 -->
+    <ScalarVariable name="ki.z" valueReference="52" causality="parameter" variability="fixed"
+      description="Integral gain of the PID comparison, down">
+      <Real unit="N/m" min="0" start="2.0"/>
+    </ScalarVariable>
+    <!-- 53 -->
+    <ScalarVariable name="gamma_theta" valueReference="53" causality="parameter" variability="fixed"
+      description="Adaptation gain gamma_Theta, eqs. (26), (33)">
+      <Real unit="1" min="0" start="50.0"/>
+    </ScalarVariable>
+    <!-- 54 -->
+    <ScalarVariable name="theta_min" valueReference="54" causality="parameter" variability="fixed"
+      description="Lower bound of theta_hat kept by the projection operator">
+      <Real unit="N" start="0.0"/>
+    </ScalarVariable>
+    <!-- 55 -->
+    <ScalarVariable name="theta_max" valueReference="55" causality="parameter" variability="fixed"
+      description="Upper bound of theta_hat kept by the projection operator">
+      <Real unit="N" start="5.0"/>
+    </ScalarVariable>
+    <!-- 56 -->
+    <ScalarVariable name="theta_init" valueReference="56" causality="parameter" variability="fixed"
+      description="Initial estimate, and its value after a recharge">
+      <Real unit="N" start="0.0"/>
+    </ScalarVariable>
+    <!-- 57 -->
+    <ScalarVariable name="cmrac.l" valueReference="57" causality="parameter" variability="fixed"
+      description="Output-injection gain L (diagonal) of the CMRAC reference model, eq. (29)">
+      <Real unit="1/s" min="0" start="5.0"/>
+    </ScalarVariable>
+    <!-- 58 -->
+    <ScalarVariable name="pmrac.k_pr" valueReference="58" causality="parameter" variability="fixed"
+      description="Predictor gain: A_pr = -k_pr I, eq. (31) (erratum 8: must be &gt; 0)">
+      <Real unit="1/s" min="0" start="10.0"/>
+    </ScalarVariable>
+    <!-- 59 -->
+    <ScalarVariable name="att.k" valueReference="59" causality="parameter" variability="fixed"
+      description="Attitude gain of the rate command law">
+      <Real unit="1/s" min="0" start="8.0"/>
+    </ScalarVariable>
+    <!-- 60 -->
+    <ScalarVariable name="omega_max" valueReference="60" causality="parameter" variability="fixed"
+      description="Saturation of the body-rate command">
+      <Real unit="rad/s" min="0" start="3.0"/>
+    </ScalarVariable>
+    <!-- 61 -->
+    <ScalarVariable name="yaw_sp" valueReference="61" causality="parameter" variability="tunable"
+      description="Yaw setpoint (tunable)">
+      <Real unit="rad" start="0.0"/>
+    </ScalarVariable>
+    <!-- 62 -->
+    <ScalarVariable name="dT_M_max" valueReference="62" causality="parameter" variability="fixed"
+      description="Upper bound Delta T_M^Max of the return threshold, eq. (44) (Table 1)">
+      <Real unit="1" min="0" max="1" start="0.2"/>
+    </ScalarVariable>
+    <!-- 63 -->
+    <ScalarVariable name="delta_M" valueReference="63" causality="parameter" variability="fixed"
+      description="Hysteresis delta_M on the return threshold (Table 1)">
+      <Real unit="1" min="0" max="1" start="0.05"/>
+    </ScalarVariable>
+    <!-- 64 -->
+    <ScalarVariable name="dT_crit" valueReference="64" causality="parameter" variability="fixed"
+      description="Critical thrust loss Delta T_crit: land where the vehicle is (Table 1)">
+      <Real unit="1" min="0" max="1" start="0.35"/>
+    </ScalarVariable>
+    <!-- 65 -->
+    <ScalarVariable name="delta_crit" valueReference="65" causality="parameter" variability="fixed"
+      description="Hysteresis delta_crit on the critical threshold (Table 1)">
+      <Real unit="1" min="0" max="1" start="0.03"/>
+    </ScalarVariable>
+    <!-- 66 -->
+    <ScalarVariable name="K_eps" valueReference="66" causality="parameter" variability="fixed"
+      description="Setpoint gain K_eps, eqs. (40), (41) (Table 1)">
+      <Real unit="1/s" min="0" start="0.5"/>
+    </ScalarVariable>
+    <!-- 67 -->
+    <ScalarVariable name="v_traj" valueReference="67" causality="parameter" variability="fixed"
+      description="Reference trajectory speed (Table 1)">
+      <Real unit="m/s" min="0" start="0.5"/>
+    </ScalarVariable>
+    <!-- 68 -->
+    <ScalarVariable name="v_M" valueReference="68" causality="parameter" variability="fixed"
+      description="Setpoint velocity saturation v_M, eq. (40) (Table 1)">
+      <Real unit="m/s" min="0" start="0.8"/>
+    </ScalarVariable>
+    <!-- 69 -->
+    <ScalarVariable name="z_traj" valueReference="69" causality="parameter" variability="fixed"
+      description="Trajectory altitude as NED z (negative above ground) (Table 1)">
+      <Real unit="m" start="-1.5"/>
+    </ScalarVariable>
+    <!-- 70 -->
+    <ScalarVariable name="r_m" valueReference="70" causality="parameter" variability="fixed"
+      description="Landing approach ends within r_m of the pad (Table 1)">
+      <Real unit="m" min="0" start="0.15"/>
+    </ScalarVariable>
+    <!-- 71 -->
+    <ScalarVariable name="r_t" valueReference="71" causality="parameter" variability="fixed"
+      description="Landing falls back to approach beyond r_t of the pad (Table 1)">
+      <Real unit="m" min="0" start="0.25"/>
+    </ScalarVariable>
+    <!-- 72 -->
+    <ScalarVariable name="h_a" valueReference="72" causality="parameter" variability="fixed"
+      description="Altitude below which the motors are disarmed (Table 1)">
+      <Real unit="m" min="0" start="0.05"/>
+    </ScalarVariable>
+    <!-- 73 -->
+    <ScalarVariable name="R_m" valueReference="73" causality="parameter" variability="fixed"
+      description="Tracking starts within R_m of p_r(t_gen) (Table 1)">
+      <Real unit="m" min="0" start="0.07"/>
+    </ScalarVariable>
+    <!-- 74 -->
+    <ScalarVariable name="R_t" valueReference="74" causality="parameter" variability="fixed"
+      description="Tracking falls back to approach beyond R_t (Table 1)">
+      <Real unit="m" min="0" start="0.13"/>
+    </ScalarVariable>
+    <!-- 75 -->
+    <ScalarVariable name="eps_z" valueReference="75" causality="parameter" variability="fixed"
+      description="Take-off ends within eps_z of z_traj (Table 1)">
+      <Real unit="m" min="0" start="0.1"/>
+    </ScalarVariable>
+    <!-- 76 -->
+    <ScalarVariable name="K_safety" valueReference="76" causality="parameter" variability="fixed"
+      description="Safety factor K of eq. (44)">
+      <Real unit="1" min="0" start="0.9"/>
+    </ScalarVariable>
+    <!-- 77 -->
+    <ScalarVariable name="T_batt" valueReference="77" causality="parameter" variability="fixed"
+      description="Hover time at which the thrust loss reaches 30%, eq. (44); 0: from the calibration">
+      <Real unit="s" min="0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 78 -->
+    <ScalarVariable name="T_land" valueReference="78" causality="parameter" variability="fixed"
+      description="Time to descend from the cruise altitude, eq. (44); 0: |z_traj| / landing.v_M">
+      <Real unit="s" min="0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 79 -->
+    <ScalarVariable name="calibration_file" valueReference="79" causality="parameter" variability="fixed"
+      description="Endurance-test calibration (JSON: dT_fun and T_batt); empty: calibration.json in the resources">
+      <String start=""/>
+    </ScalarVariable>
+    <!-- 80 -->
+    <ScalarVariable name="landing.v_M" valueReference="80" causality="parameter" variability="fixed"
+      description="Velocity saturation v_M in landing (q = 3)">
+      <Real unit="m/s" min="0" start="0.5"/>
+    </ScalarVariable>
+    <!-- 81 -->
+    <ScalarVariable name="landing.K_eps" valueReference="81" causality="parameter" variability="fixed"
+      description="Setpoint gain K_eps in landing (q = 3)">
+      <Real unit="1/s" min="0" start="0.5"/>
+    </ScalarVariable>
+    <!-- 82 -->
+    <ScalarVariable name="takeoff.v_M" valueReference="82" causality="parameter" variability="fixed"
+      description="Velocity saturation v_M in take-off (q = -1)">
+      <Real unit="m/s" min="0" start="0.8"/>
+    </ScalarVariable>
+    <!-- 83 -->
+    <ScalarVariable name="takeoff.K_eps" valueReference="83" causality="parameter" variability="fixed"
+      description="Setpoint gain K_eps in take-off (q = -1)">
+      <Real unit="1/s" min="0" start="0.5"/>
+    </ScalarVariable>
+    <!-- 84 -->
+    <ScalarVariable name="pad.x" valueReference="84" causality="parameter" variability="fixed"
+      description="Charging pad position, north">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <!-- 85 -->
+    <ScalarVariable name="pad.y" valueReference="85" causality="parameter" variability="fixed"
+      description="Charging pad position, east">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <!-- 86 -->
+    <ScalarVariable name="trajectory" valueReference="86" causality="parameter" variability="fixed"
+      description="Reference trajectory: 0 circle, 1 lawnmower, 2 waypoints (mission_file)">
+      <Integer min="0" max="2" start="0"/>
+    </ScalarVariable>
+    <!-- 87 -->
+    <ScalarVariable name="circle.center.x" valueReference="87" causality="parameter" variability="fixed"
+      description="Circle centre, north">
+      <Real unit="m" start="2.0"/>
+    </ScalarVariable>
+    <!-- 88 -->
+    <ScalarVariable name="circle.center.y" valueReference="88" causality="parameter" variability="fixed"
+      description="Circle centre, east">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <!-- 89 -->
+    <ScalarVariable name="circle.radius" valueReference="89" causality="parameter" variability="fixed"
+      description="Circle radius">
+      <Real unit="m" min="0" start="1.5"/>
+    </ScalarVariable>
+    <!-- 90 -->
+    <ScalarVariable name="lawn.x0" valueReference="90" causality="parameter" variability="fixed"
+      description="Lawnmower rectangle corner, north">
+      <Real unit="m" start="1.0"/>
+    </ScalarVariable>
+    <!-- 91 -->
+    <ScalarVariable name="lawn.y0" valueReference="91" causality="parameter" variability="fixed"
+      description="Lawnmower rectangle corner, east">
+      <Real unit="m" start="-2.0"/>
+    </ScalarVariable>
+    <!-- 92 -->
+    <ScalarVariable name="lawn.x1" valueReference="92" causality="parameter" variability="fixed"
+      description="Lawnmower rectangle opposite corner, north">
+      <Real unit="m" start="5.0"/>
+    </ScalarVariable>
+    <!-- 93 -->
+    <ScalarVariable name="lawn.y1" valueReference="93" causality="parameter" variability="fixed"
+      description="Lawnmower rectangle opposite corner, east">
+      <Real unit="m" start="2.0"/>
+    </ScalarVariable>
+    <!-- 94 -->
+    <ScalarVariable name="lawn.spacing" valueReference="94" causality="parameter" variability="fixed"
+      description="Distance between lawnmower lines">
+      <Real unit="m" min="0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 95 -->
+    <ScalarVariable name="mission_file" valueReference="95" causality="parameter" variability="fixed"
+      description="Waypoints (JSON) for trajectory = 2; path absolute or relative to the resources directory">
+      <String start="waypoints.json"/>
+    </ScalarVariable>
+    <!-- 96 -->
+    <ScalarVariable name="mission_enabled" valueReference="96" causality="parameter" variability="fixed"
+      description="true: battery-aware mission manager; false: take off and track the trajectory forever">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- 97 -->
+    <ScalarVariable name="t_gen_end" valueReference="97" causality="parameter" variability="fixed"
+      description="Generalized time at which the mission is complete; 0: persistent surveillance">
+      <Real unit="s" min="0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 98 -->
+    <ScalarVariable name="return_policy" valueReference="98" causality="parameter" variability="fixed"
+      description="Return decision: 0 thrust_loss estimate (the paper), 1 loaded voltage (PX4-like)">
+      <Integer min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <!-- 99 -->
+    <ScalarVariable name="voltage_return" valueReference="99" causality="parameter" variability="fixed"
+      description="Voltage policy: return below this loaded voltage">
+      <Real unit="V" min="0" start="14.0"/>
+    </ScalarVariable>
+    <!-- 100 -->
+    <ScalarVariable name="voltage_critical" valueReference="100" causality="parameter" variability="fixed"
+      description="Voltage policy: land in place below this loaded voltage">
+      <Real unit="V" min="0" start="13.2"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <!-- Outputs are computed in fmi2DoStep (and at initialization) only: none depends
+         directly on an input set after the step, hence dependencies="". -->
+    <Outputs>
+      <Unknown index="14" dependencies=""/>
+      <Unknown index="15" dependencies=""/>
+      <Unknown index="16" dependencies=""/>
+      <Unknown index="17" dependencies=""/>
+      <Unknown index="18" dependencies=""/>
+      <Unknown index="19" dependencies=""/>
+      <Unknown index="20" dependencies=""/>
+      <Unknown index="21" dependencies=""/>
+      <Unknown index="22" dependencies=""/>
+      <Unknown index="23" dependencies=""/>
+      <Unknown index="24" dependencies=""/>
+      <Unknown index="25" dependencies=""/>
+      <Unknown index="26" dependencies=""/>
+      <Unknown index="27" dependencies=""/>
+      <Unknown index="28" dependencies=""/>
+      <Unknown index="29" dependencies=""/>
+      <Unknown index="30" dependencies=""/>
+      <Unknown index="31" dependencies=""/>
+      <Unknown index="32" dependencies=""/>
+      <Unknown index="33" dependencies=""/>
+      <Unknown index="34" dependencies=""/>
+      <Unknown index="35" dependencies=""/>
+      <Unknown index="36" dependencies=""/>
+      <Unknown index="37" dependencies=""/>
+      <Unknown index="38" dependencies=""/>
+      <Unknown index="39" dependencies=""/>
+      <Unknown index="40" dependencies=""/>
+      <Unknown index="41" dependencies=""/>
+      <Unknown index="42" dependencies=""/>
+      <Unknown index="43" dependencies=""/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+      <Unknown index="19"/>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
+      <Unknown index="23"/>
+      <Unknown index="24"/>
+      <Unknown index="25"/>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+      <Unknown index="28"/>
+      <Unknown index="29"/>
+      <Unknown index="30"/>
+      <Unknown index="31"/>
+      <Unknown index="32"/>
+      <Unknown index="33"/>
+      <Unknown index="34"/>
+      <Unknown index="35"/>
+      <Unknown index="36"/>
+      <Unknown index="37"/>
+      <Unknown index="38"/>
+      <Unknown index="39"/>
+      <Unknown index="40"/>
+      <Unknown index="41"/>
+      <Unknown index="42"/>
+      <Unknown index="43"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
