@@ -21,6 +21,7 @@ pub mod battery;
 pub mod control;
 pub mod fmi2;
 pub mod math;
+pub mod fmu;
 pub mod mission;
 pub mod model;
 pub mod plant;

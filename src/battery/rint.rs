@@ -265,6 +265,13 @@ impl RintBattery {
         self.r0 = r0.max(self.params.r0_init);
     }
 
+    /// Changes the discharge factor (a tunable parameter of the FMUs) mid-run.
+    pub fn set_discharge_factor(&mut self, df: f64) -> Result<(), ParamError> {
+        check_non_negative("battery.discharge_factor", df)?;
+        self.params.discharge_factor = df;
+        Ok(())
+    }
+
     /// Restore a full battery: SOE = SOC = 1, R0 = r0_init (the noise generator continues).
     pub fn recharge(&mut self) {
         self.soe = 1.0;
