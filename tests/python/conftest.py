@@ -1,0 +1,123 @@
+"""Shared fixtures: the packaged FMUs, and FMU instances whose log is captured."""
+
+from __future__ import annotations
+
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "python"))
+
+from quadsim.fmus import fmu_path  # noqa: E402
+
+FMUS = ("QuadPlant", "QuadController", "RintBattery")
+
+
+@pytest.fixture(scope="session")
+def fmus() -> dict:
+    return {n: fmu_path(n) for n in FMUS}
+
+
+class Instance:
+    """An FMU2Slave with a logger that keeps every message, and variables by name."""
+
+    def __init__(self, name: str, instance_name: str = "inst", logging_on: bool = False):
+        path = fmu_path(name)
+        self.md = read_model_description(str(path))
+        self.unzipdir = extract(str(path), unzipdir=tempfile.mkdtemp(prefix=f"{name}-"))
+        self.messages: list[tuple[int, str, str]] = []
+
+        def log(env, inst, status, category, message):
+            self.messages.append((status, category.decode(), message.decode()))
+
+        from fmpy.fmi2 import calloc, free
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(log)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from fmpy.logging import addLoggerProxy
+            from ctypes import byref
+
+            addLoggerProxy(byref(cb))
+        except Exception:  # pragma: no cover - fmpy without its proxy
+            pass
+        self._cb = cb
+        self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                               modelIdentifier=name, instanceName=instance_name)
+        self.slave.instantiate(callbacks=cb, loggingOn=logging_on)
+        self.vars = {v.name: v for v in self.md.modelVariables}
+
+    def vr(self, name):
+        return self.vars[name].valueReference
+
+    def init(self, params=None, start_time=0.0):
+        self.slave.setupExperiment(startTime=start_time)
+        self.slave.enterInitializationMode()
+        self.set(params or {})
+        self.slave.exitInitializationMode()
+
+    def set(self, values):
+        for k, x in values.items():
+            v = self.vars[k]
+            {"Real": lambda: self.slave.setReal([v.valueReference], [float(x)]),
+             "Integer": lambda: self.slave.setInteger([v.valueReference], [int(x)]),
+             "Boolean": lambda: self.slave.setBoolean([v.valueReference], [bool(x)]),
+             "String": lambda: self.slave.setString([v.valueReference], [str(x)])}[v.type]()
+
+    def get(self, name):
+        v = self.vars[name]
+        return {"Real": self.slave.getReal, "Integer": self.slave.getInteger,
+                "Boolean": self.slave.getBoolean, "String": self.slave.getString}[v.type](
+            [v.valueReference])[0]
+
+    def outputs(self):
+        """Every output, as a tuple of raw values (for bit-exact comparisons)."""
+        vals = []
+        for t, getter in (("Real", self.slave.getReal), ("Integer", self.slave.getInteger),
+                          ("Boolean", self.slave.getBoolean)):
+            vrs = [v.valueReference for v in self.md.modelVariables
+                   if v.causality == "output" and v.type == t]
+            if vrs:
+                vals.extend(getter(vrs))
+        return tuple(vals)
+
+    def raw(self, function: str, *args) -> int:
+        """Calls an FMI function directly and returns its status (fmpy's wrappers raise)."""
+        return getattr(self.slave.dll, function)(self.slave.component, *args)
+
+    def errors(self):
+        return [m for s, c, m in self.messages if s >= 3]
+
+    def close(self):
+        try:
+            self.slave.freeInstance()
+        finally:
+            shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+
+@pytest.fixture
+def instance():
+    made = []
+
+    def make(name, **kw):
+        i = Instance(name, **kw)
+        made.append(i)
+        return i
+
+    yield make
+    for i in made:
+        i.close()
