@@ -27,7 +27,10 @@ fn main() {
             }
         };
         if md.model_name != id {
-            eprintln!("error: {path}: modelName is '{}', expected '{id}'", md.model_name);
+            eprintln!(
+                "error: {path}: modelName is '{}', expected '{id}'",
+                md.model_name
+            );
             std::process::exit(1);
         }
         let guid = fmi_description::guid_of(&bytes);

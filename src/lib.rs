@@ -20,8 +20,8 @@
 pub mod battery;
 pub mod control;
 pub mod fmi2;
-pub mod math;
 pub mod fmu;
+pub mod math;
 pub mod mission;
 pub mod model;
 pub mod plant;

@@ -223,7 +223,9 @@ pub fn finite(name: &str, value: f64) -> Result<f64, ModelError> {
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(ModelError(format!("{name} is {value}, expected a finite number")))
+        Err(ModelError(format!(
+            "{name} is {value}, expected a finite number"
+        )))
     }
 }
 

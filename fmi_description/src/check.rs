@@ -15,7 +15,10 @@ pub fn check(md: &ModelDescription) -> Result<(), DescriptionError> {
         message,
     };
     if md.fmi_version != "2.0" {
-        return Err(err(format!("fmiVersion is '{}', expected '2.0'", md.fmi_version)));
+        return Err(err(format!(
+            "fmiVersion is '{}', expected '2.0'",
+            md.fmi_version
+        )));
     }
     if md.model_name.is_empty() {
         return Err(err("modelName is missing".into()));
@@ -40,7 +43,9 @@ pub fn check(md: &ModelDescription) -> Result<(), DescriptionError> {
         _ => {}
     }
     if md.has_model_exchange {
-        return Err(err("the library implements co-simulation only; remove <ModelExchange>".into()));
+        return Err(err(
+            "the library implements co-simulation only; remove <ModelExchange>".into(),
+        ));
     }
     if md.log_categories.is_empty() {
         return Err(err("no <LogCategories>".into()));
@@ -61,12 +66,14 @@ pub fn check(md: &ModelDescription) -> Result<(), DescriptionError> {
         if v.name.is_empty() {
             return Err(err(format!("variable #{} has no name", v.index)));
         }
-        if !v
-            .name
-            .split('.')
-            .all(|p| !p.is_empty() && p.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') && !p.starts_with(|c: char| c.is_ascii_digit()))
-        {
-            return Err(verr("name is not a structured name of identifiers joined by dots"));
+        if !v.name.split('.').all(|p| {
+            !p.is_empty()
+                && p.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+                && !p.starts_with(|c: char| c.is_ascii_digit())
+        }) {
+            return Err(verr(
+                "name is not a structured name of identifiers joined by dots",
+            ));
         }
         if !names.insert(v.name.as_str()) {
             return Err(verr("name used twice"));
@@ -129,7 +136,9 @@ pub fn check(md: &ModelDescription) -> Result<(), DescriptionError> {
         }
     }
     if !md.derivatives.is_empty() {
-        return Err(err("a co-simulation FMU without states lists no Derivatives".into()));
+        return Err(err(
+            "a co-simulation FMU without states lists no Derivatives".into(),
+        ));
     }
     // InitialUnknowns: outputs with initial approx/calculated and calculated parameters.
     let expected: Vec<usize> = md
@@ -137,7 +146,10 @@ pub fn check(md: &ModelDescription) -> Result<(), DescriptionError> {
         .iter()
         .filter(|v| {
             (v.causality == C::Output
-                && matches!(v.effective_initial(), Some(Initial::Approx | Initial::Calculated)))
+                && matches!(
+                    v.effective_initial(),
+                    Some(Initial::Approx | Initial::Calculated)
+                ))
                 || v.causality == C::CalculatedParameter
         })
         .map(|v| v.index)
@@ -193,7 +205,9 @@ fn check_combination(v: &ScalarVariable) -> Result<(), String> {
     let ok = match v.causality {
         C::Input | C::Independent => initial.is_none(),
         C::Parameter => matches!(initial, None | Some(Initial::Exact)),
-        C::CalculatedParameter => matches!(initial, None | Some(Initial::Approx | Initial::Calculated)),
+        C::CalculatedParameter => {
+            matches!(initial, None | Some(Initial::Approx | Initial::Calculated))
+        }
         C::Output | C::Local => {
             if v.variability == V::Constant {
                 matches!(initial, None | Some(Initial::Exact))
@@ -215,10 +229,15 @@ fn check_combination(v: &ScalarVariable) -> Result<(), String> {
 /// (FMI 2.0 section 2.2.7), and parseable as the variable's type.
 fn check_start(v: &ScalarVariable) -> Result<(), String> {
     let needs = v.causality == C::Input
-        || matches!(v.effective_initial(), Some(Initial::Exact | Initial::Approx));
+        || matches!(
+            v.effective_initial(),
+            Some(Initial::Exact | Initial::Approx)
+        );
     match (&v.start, needs) {
         (None, true) => return Err("needs a start value".into()),
-        (Some(_), false) => return Err("must not have a start value (initial is calculated)".into()),
+        (Some(_), false) => {
+            return Err("must not have a start value (initial is calculated)".into())
+        }
         _ => {}
     }
     let parse_num = |what: &str, s: &str| -> Result<(), String> {
@@ -296,14 +315,36 @@ mod tests {
     #[test]
     fn each_broken_rule_is_named() {
         let cases: &[(&str, &str, &str)] = &[
-            (r#"causality="input" variability="continuous" description="in"><Real unit="m" start="0"/>"#,
-             r#"causality="input" variability="continuous" description="in"><Real unit="m"/>"#,
-             "needs a start value"),
-            (r#"description="gain"><Integer start="1""#, r#"description="gain"><Integer start="9""#, "above max"),
-            (r#"<Real unit="m"/></ScalarVariable>"#, r#"<Real unit="km"/></ScalarVariable>"#, "not in <UnitDefinitions>"),
-            (r#"description="out""#, r#"description="""#, "has no description"),
-            (r#"causality="parameter" variability="fixed""#, r#"causality="parameter" variability="continuous""#, "not allowed by FMI 2.0"),
-            (r#"<Real unit="m"/></ScalarVariable>"#, r#"<Real unit="m" start="1"/></ScalarVariable>"#, "must not have a start"),
+            (
+                r#"causality="input" variability="continuous" description="in"><Real unit="m" start="0"/>"#,
+                r#"causality="input" variability="continuous" description="in"><Real unit="m"/>"#,
+                "needs a start value",
+            ),
+            (
+                r#"description="gain"><Integer start="1""#,
+                r#"description="gain"><Integer start="9""#,
+                "above max",
+            ),
+            (
+                r#"<Real unit="m"/></ScalarVariable>"#,
+                r#"<Real unit="km"/></ScalarVariable>"#,
+                "not in <UnitDefinitions>",
+            ),
+            (
+                r#"description="out""#,
+                r#"description="""#,
+                "has no description",
+            ),
+            (
+                r#"causality="parameter" variability="fixed""#,
+                r#"causality="parameter" variability="continuous""#,
+                "not allowed by FMI 2.0",
+            ),
+            (
+                r#"<Real unit="m"/></ScalarVariable>"#,
+                r#"<Real unit="m" start="1"/></ScalarVariable>"#,
+                "must not have a start",
+            ),
         ];
         for (from, to, needle) in cases {
             let vars = GOOD_VARS.replacen(from, to, 1);
@@ -314,17 +355,26 @@ mod tests {
         // valueReference 1 is reused only across types, which is allowed
         // (Real 1 and Integer 1); a real duplicate within one type is refused:
         let dup = GOOD_VARS.replacen(r#"valueReference="2""#, r#"valueReference="1""#, 1);
-        assert!(check_str(&doc(&dup, GOOD_STRUCT)).unwrap_err().contains("used twice"));
+        assert!(check_str(&doc(&dup, GOOD_STRUCT))
+            .unwrap_err()
+            .contains("used twice"));
     }
 
     #[test]
     fn model_structure_must_list_the_outputs_and_only_inputs_as_dependencies() {
-        let e = check_str(&doc(GOOD_VARS, "<Outputs/><InitialUnknowns><Unknown index=\"2\"/></InitialUnknowns>")).unwrap_err();
+        let e = check_str(&doc(
+            GOOD_VARS,
+            "<Outputs/><InitialUnknowns><Unknown index=\"2\"/></InitialUnknowns>",
+        ))
+        .unwrap_err();
         assert!(e.contains("Outputs lists"), "{e}");
         let s = GOOD_STRUCT.replace(r#"dependencies="""#, r#"dependencies="3""#);
         let e = check_str(&doc(GOOD_VARS, &s)).unwrap_err();
         assert!(e.contains("not an input"), "{e}");
-        let s = GOOD_STRUCT.replace("<InitialUnknowns><Unknown index=\"2\"/></InitialUnknowns>", "");
+        let s = GOOD_STRUCT.replace(
+            "<InitialUnknowns><Unknown index=\"2\"/></InitialUnknowns>",
+            "",
+        );
         let e = check_str(&doc(GOOD_VARS, &s)).unwrap_err();
         assert!(e.contains("InitialUnknowns"), "{e}");
     }

@@ -69,7 +69,9 @@ pub fn parse(file: &str, bytes: &[u8]) -> Result<ModelDescription, DescriptionEr
             Event::End(_) => {
                 let name = stack.pop().unwrap_or_default();
                 if name == "ScalarVariable" {
-                    let v = current.take().ok_or_else(|| err("unbalanced ScalarVariable".into()))?;
+                    let v = current
+                        .take()
+                        .ok_or_else(|| err("unbalanced ScalarVariable".into()))?;
                     md.variables.push(v);
                 }
                 buf.clear();
@@ -110,8 +112,9 @@ pub fn parse(file: &str, bytes: &[u8]) -> Result<ModelDescription, DescriptionEr
                 let f = |k: &str| -> Result<Option<f64>, DescriptionError> {
                     a.get(k)
                         .map(|s| {
-                            s.parse::<f64>()
-                                .map_err(|_| err(format!("DefaultExperiment {k}='{s}' is not a number")))
+                            s.parse::<f64>().map_err(|_| {
+                                err(format!("DefaultExperiment {k}='{s}' is not a number"))
+                            })
                         })
                         .transpose()
                 };
@@ -142,7 +145,9 @@ pub fn parse(file: &str, bytes: &[u8]) -> Result<ModelDescription, DescriptionEr
                 };
                 let initial = a
                     .get("initial")
-                    .map(|s| Initial::parse(s).ok_or_else(|| verr(format!("unknown initial '{s}'"))))
+                    .map(|s| {
+                        Initial::parse(s).ok_or_else(|| verr(format!("unknown initial '{s}'")))
+                    })
                     .transpose()?;
                 current = Some(ScalarVariable {
                     name: vname.clone(),
@@ -159,7 +164,9 @@ pub fn parse(file: &str, bytes: &[u8]) -> Result<ModelDescription, DescriptionEr
                     index: md.variables.len() + 1,
                 });
                 if empty {
-                    return Err(verr("has no type element (Real, Integer, Boolean, String)".into()));
+                    return Err(verr(
+                        "has no type element (Real, Integer, Boolean, String)".into(),
+                    ));
                 }
             }
             ("ScalarVariable", t @ ("Real" | "Integer" | "Boolean" | "String" | "Enumeration")) => {

@@ -44,8 +44,10 @@ pub fn index_html(md: &ModelDescription, guid: &str) -> String {
         if vars.is_empty() {
             continue;
         }
-        o.push_str(&format!("<h2>{title}</h2>\n<table><tr><th>name</th><th>type</th><th>unit</th>\
-             <th>start</th><th>range</th><th>variability</th><th>description</th></tr>\n"));
+        o.push_str(&format!(
+            "<h2>{title}</h2>\n<table><tr><th>name</th><th>type</th><th>unit</th>\
+             <th>start</th><th>range</th><th>variability</th><th>description</th></tr>\n"
+        ));
         for v in vars {
             let range = match (&v.min, &v.max) {
                 (None, None) => String::new(),

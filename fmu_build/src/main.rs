@@ -81,9 +81,18 @@ fn run() -> Result<(), String> {
         out_dir: args.out.clone(),
     };
     let fmus = [
-        FmuContent { model_identifier: "QuadPlant", resources: vec![] },
-        FmuContent { model_identifier: "QuadController", resources: vec![] },
-        FmuContent { model_identifier: "RintBattery", resources: vec![] },
+        FmuContent {
+            model_identifier: "QuadPlant",
+            resources: vec![],
+        },
+        FmuContent {
+            model_identifier: "QuadController",
+            resources: vec![],
+        },
+        FmuContent {
+            model_identifier: "RintBattery",
+            resources: vec![],
+        },
     ];
     for f in &fmus {
         let path = package::package(&layout, f, &schema)?;

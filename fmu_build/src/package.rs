@@ -28,10 +28,17 @@ fn zip_err(e: zip::result::ZipError) -> String {
 /// Checks, validates and packages one FMU; returns the path of the archive written.
 pub fn package(layout: &Layout, content: &FmuContent, schema: &Path) -> Result<PathBuf, String> {
     let id = content.model_identifier;
-    let src = layout.project.join("modelDescription").join(format!("{id}.xml"));
+    let src = layout
+        .project
+        .join("modelDescription")
+        .join(format!("{id}.xml"));
     let (md, bytes) = ModelDescription::load(&src).map_err(|e| e.to_string())?;
     if md.model_name != id {
-        return Err(format!("{}: modelName is '{}', expected '{id}'", src.display(), md.model_name));
+        return Err(format!(
+            "{}: modelName is '{}', expected '{id}'",
+            src.display(),
+            md.model_name
+        ));
     }
     let guid = guid_of(&bytes);
     let xml = packaged_xml(&bytes).map_err(|e| format!("{}: {e}", src.display()))?;
@@ -52,21 +59,39 @@ pub fn package(layout: &Layout, content: &FmuContent, schema: &Path) -> Result<P
         .last_modified_time(zip::DateTime::default());
     let mut add = |zip: &mut zip::ZipWriter<File>, name: &str, data: &[u8]| -> Result<(), String> {
         zip.start_file(name, opts).map_err(zip_err)?;
-        zip.write_all(data).map_err(|e| format!("writing {name}: {e}"))
+        zip.write_all(data)
+            .map_err(|e| format!("writing {name}: {e}"))
     };
     add(&mut zip, "modelDescription.xml", xml.as_bytes())?;
-    for dir in ["binaries/", "binaries/linux64/", "documentation/", "resources/"] {
+    for dir in [
+        "binaries/",
+        "binaries/linux64/",
+        "documentation/",
+        "resources/",
+    ] {
         zip.add_directory(dir, opts).map_err(zip_err)?;
     }
     add(&mut zip, &format!("binaries/linux64/{id}.so"), &so)?;
-    add(&mut zip, "documentation/index.html", docs::index_html(&md, &guid).as_bytes())?;
+    add(
+        &mut zip,
+        "documentation/index.html",
+        docs::index_html(&md, &guid).as_bytes(),
+    )?;
     let res_dir = layout.project.join("resources").join(id);
     let mut resources = content.resources.clone();
     if let Ok(entries) = std::fs::read_dir(&res_dir) {
-        let mut files: Vec<_> = entries.flatten().map(|e| e.path()).filter(|p| p.is_file()).collect();
+        let mut files: Vec<_> = entries
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.is_file())
+            .collect();
         files.sort();
         for p in files {
-            let name = p.file_name().expect("a file").to_string_lossy().into_owned();
+            let name = p
+                .file_name()
+                .expect("a file")
+                .to_string_lossy()
+                .into_owned();
             let data = std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?;
             if !resources.iter().any(|(n, _)| n == &name) {
                 resources.push((name, data));

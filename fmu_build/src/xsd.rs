@@ -15,7 +15,10 @@ pub fn find_schema(project: &Path) -> Result<PathBuf, String> {
         return if p.is_file() {
             Ok(p)
         } else {
-            Err(format!("FMI2_XSD_DIR is set but {} does not exist", p.display()))
+            Err(format!(
+                "FMI2_XSD_DIR is set but {} does not exist",
+                p.display()
+            ))
         };
     }
     let lib = project.join(".venv/lib");

@@ -49,7 +49,11 @@ fn push_str(out: &mut Vec<u8>, s: &str) {
     out.extend_from_slice(s.as_bytes());
 }
 
-pub fn encode<M: Serialize>(snapshot: &Snapshot<M>, identifier: &str, guid: &str) -> Result<Vec<u8>, String> {
+pub fn encode<M: Serialize>(
+    snapshot: &Snapshot<M>,
+    identifier: &str,
+    guid: &str,
+) -> Result<Vec<u8>, String> {
     let payload = options(u64::MAX)
         .serialize(snapshot)
         .map_err(|e| format!("cannot serialize the FMU state: {e}"))?;
@@ -84,7 +88,9 @@ impl<'a> Cursor<'a> {
         Ok(s)
     }
     fn u16(&mut self, what: &str) -> Result<u16, String> {
-        Ok(u16::from_le_bytes(self.take(2, what)?.try_into().expect("2 bytes")))
+        Ok(u16::from_le_bytes(
+            self.take(2, what)?.try_into().expect("2 bytes"),
+        ))
     }
     fn str(&mut self, what: &str) -> Result<&'a str, String> {
         let n = self.u16(what)? as usize;
@@ -99,7 +105,9 @@ pub fn decode<M: for<'de> Deserialize<'de>>(
 ) -> Result<Snapshot<M>, String> {
     let mut c = Cursor { bytes, pos: 0 };
     if c.take(8, "magic number")? != MAGIC {
-        return Err("these bytes are not a serialized FMU state of this library (bad magic number)".into());
+        return Err(
+            "these bytes are not a serialized FMU state of this library (bad magic number)".into(),
+        );
     }
     let version = u32::from_le_bytes(c.take(4, "format version")?.try_into().expect("4 bytes"));
     if version != FORMAT_VERSION {
@@ -109,7 +117,9 @@ pub fn decode<M: for<'de> Deserialize<'de>>(
     }
     let id = c.str("model identifier")?;
     if id != identifier {
-        return Err(format!("serialized FMU state belongs to {id}, not to {identifier}"));
+        return Err(format!(
+            "serialized FMU state belongs to {id}, not to {identifier}"
+        ));
     }
     let their_guid = c.str("GUID")?;
     if their_guid != guid {
@@ -170,12 +180,21 @@ mod tests {
         for i in 0..b.len() {
             let mut c = b.clone();
             c[i] ^= 0x40;
-            assert!(decode::<Vec<f64>>(&c, "M", "{g}").is_err(), "flip at {i} accepted");
+            assert!(
+                decode::<Vec<f64>>(&c, "M", "{g}").is_err(),
+                "flip at {i} accepted"
+            );
         }
-        assert!(decode::<Vec<f64>>(&b, "N", "{g}").unwrap_err().contains("belongs to M"));
-        assert!(decode::<Vec<f64>>(&b, "M", "{h}").unwrap_err().contains("GUID"));
+        assert!(decode::<Vec<f64>>(&b, "N", "{g}")
+            .unwrap_err()
+            .contains("belongs to M"));
+        assert!(decode::<Vec<f64>>(&b, "M", "{h}")
+            .unwrap_err()
+            .contains("GUID"));
         let mut long = b.clone();
         long.push(0);
-        assert!(decode::<Vec<f64>>(&long, "M", "{g}").unwrap_err().contains("after its end"));
+        assert!(decode::<Vec<f64>>(&long, "M", "{g}")
+            .unwrap_err()
+            .contains("after its end"));
     }
 }

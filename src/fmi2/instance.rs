@@ -54,7 +54,10 @@ pub trait Component {
     fn get_status(&mut self, kind: c_int) -> Status;
     fn get_real_status(&mut self, kind: c_int, value: &mut f64) -> Status;
     fn get_boolean_status(&mut self, kind: c_int, value: &mut bool) -> Status;
-    fn get_fmu_state(&mut self, reuse: Option<&mut FmuStateBox>) -> Result<Option<FmuStateBox>, Status>;
+    fn get_fmu_state(
+        &mut self,
+        reuse: Option<&mut FmuStateBox>,
+    ) -> Result<Option<FmuStateBox>, Status>;
     fn set_fmu_state(&mut self, state: &FmuStateBox) -> Status;
     fn serialize_fmu_state(&mut self, state: &FmuStateBox) -> Result<Vec<u8>, Status>;
     fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<FmuStateBox, Status>;
@@ -111,7 +114,12 @@ impl<M: Model> Instance<M> {
             })
     }
 
-    fn check_set(&self, ty: VarType, vr: u32, value: Option<f64>) -> Result<&'static VariableInfo, String> {
+    fn check_set(
+        &self,
+        ty: VarType,
+        vr: u32,
+        value: Option<f64>,
+    ) -> Result<&'static VariableInfo, String> {
         let v = self.info(ty, vr)?;
         may_set(v, self.machine)?;
         if let Some(x) = value {
@@ -211,7 +219,9 @@ impl<M: Model> Instance<M> {
         self.logger.log(
             Status::Discard,
             super::logger::CAT_WARNING,
-            &format!("{what} is not available: this FMU steps synchronously, no step is ever pending"),
+            &format!(
+                "{what} is not available: this FMU steps synchronously, no step is ever pending"
+            ),
         );
         Status::Discard
     }
@@ -231,7 +241,8 @@ impl<M: Model> Component for Instance<M> {
     }
 
     fn check_call(&mut self, call: Call, function: &str) -> Result<(), Status> {
-        self.logger.call(|| format!("{function} in state {}", self.machine.name()));
+        self.logger
+            .call(|| format!("{function} in state {}", self.machine.name()));
         if call.allowed_in(self.machine) {
             Ok(())
         } else {
@@ -241,7 +252,8 @@ impl<M: Model> Component for Instance<M> {
             } else {
                 format!("not allowed in state {}", self.machine.name())
             };
-            self.logger.error(&format!("{function}: illegal call sequence, {why}"));
+            self.logger
+                .error(&format!("{function}: illegal call sequence, {why}"));
             Err(Status::Error)
         }
     }
@@ -346,13 +358,23 @@ impl<M: Model> Component for Instance<M> {
     }
 
     fn set_integer(&mut self, vr: &[u32], values: &[i32]) -> Status {
-        self.set_values(VarType::Integer, vr, values, |x| Some(f64::from(x)), |v, r, x| {
-            v.set_integer(r, x)
-        })
+        self.set_values(
+            VarType::Integer,
+            vr,
+            values,
+            |x| Some(f64::from(x)),
+            |v, r, x| v.set_integer(r, x),
+        )
     }
 
     fn set_boolean(&mut self, vr: &[u32], values: &[bool]) -> Status {
-        self.set_values(VarType::Boolean, vr, values, |_| None, |v, r, x| v.set_boolean(r, x))
+        self.set_values(
+            VarType::Boolean,
+            vr,
+            values,
+            |_| None,
+            |v, r, x| v.set_boolean(r, x),
+        )
     }
 
     fn set_string(&mut self, vr: &[u32], values: &[String]) -> Status {
@@ -424,7 +446,10 @@ impl<M: Model> Component for Instance<M> {
         }
     }
 
-    fn get_fmu_state(&mut self, reuse: Option<&mut FmuStateBox>) -> Result<Option<FmuStateBox>, Status> {
+    fn get_fmu_state(
+        &mut self,
+        reuse: Option<&mut FmuStateBox>,
+    ) -> Result<Option<FmuStateBox>, Status> {
         let snap = Box::new(self.snapshot());
         match reuse {
             Some(b) => {

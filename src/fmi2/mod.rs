@@ -147,11 +147,17 @@ unsafe fn string(s: *const c_char) -> Option<Result<String, String>> {
     }
     // SAFETY: the caller promises a NUL-terminated string.
     let c = unsafe { CStr::from_ptr(s) };
-    Some(c.to_str().map(str::to_owned).map_err(|e| format!("string is not UTF-8: {e}")))
+    Some(
+        c.to_str()
+            .map(str::to_owned)
+            .map_err(|e| format!("string is not UTF-8: {e}")),
+    )
 }
 
 fn null_array(c: &mut dyn Component, function: &str, what: &str, n: usize) -> Status {
-    c.fail(&format!("{function}: {what} is a null pointer but nvr = {n}"))
+    c.fail(&format!(
+        "{function}: {what} is a null pointer but nvr = {n}"
+    ))
 }
 
 /// The directory a `fmuResourceLocation` URI names (`file:///a/b`, `file:/a/b`,
@@ -268,7 +274,9 @@ pub unsafe extern "C" fn fmi2Instantiate(
             return early("instanceName is a null pointer");
         }
         if fmu_type != FMI2_CO_SIMULATION {
-            return early("this FMU implements co-simulation only (fmuType must be fmi2CoSimulation)");
+            return early(
+                "this FMU implements co-simulation only (fmuType must be fmi2CoSimulation)",
+            );
         }
         // SAFETY: FMI contract.
         let guid = match unsafe { string(fmu_guid) } {
@@ -277,7 +285,10 @@ pub unsafe extern "C" fn fmi2Instantiate(
         };
         let all = models();
         let Some(m) = all.iter().find(|m| m.guid == guid) else {
-            let known: Vec<String> = all.iter().map(|m| format!("{} {}", m.identifier, m.guid)).collect();
+            let known: Vec<String> = all
+                .iter()
+                .map(|m| format!("{} {}", m.identifier, m.guid))
+                .collect();
             return early(&format!(
                 "GUID {guid} matches no model of this binary (it implements {}); the \
                  modelDescription.xml and the binary come from different builds",
@@ -342,7 +353,11 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 ) -> Fmi2StatusRaw {
     let stop = (stop_time_defined != FMI2_FALSE).then_some(stop_time);
     // SAFETY: FMI contract.
-    unsafe { run(c, "fmi2SetupExperiment", Call::SetupExperiment, |i| i.setup_experiment(start_time, stop)) }
+    unsafe {
+        run(c, "fmi2SetupExperiment", Call::SetupExperiment, |i| {
+            i.setup_experiment(start_time, stop)
+        })
+    }
 }
 
 /// # Safety
@@ -350,7 +365,14 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2StatusRaw {
     // SAFETY: FMI contract.
-    unsafe { run(c, "fmi2EnterInitializationMode", Call::EnterInitializationMode, |i| i.enter_initialization_mode()) }
+    unsafe {
+        run(
+            c,
+            "fmi2EnterInitializationMode",
+            Call::EnterInitializationMode,
+            |i| i.enter_initialization_mode(),
+        )
+    }
 }
 
 /// # Safety
@@ -358,7 +380,14 @@ pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2St
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2StatusRaw {
     // SAFETY: FMI contract.
-    unsafe { run(c, "fmi2ExitInitializationMode", Call::ExitInitializationMode, |i| i.exit_initialization_mode()) }
+    unsafe {
+        run(
+            c,
+            "fmi2ExitInitializationMode",
+            Call::ExitInitializationMode,
+            |i| i.exit_initialization_mode(),
+        )
+    }
 }
 
 /// # Safety
@@ -395,8 +424,12 @@ macro_rules! getter {
             // SAFETY: FMI contract for the arrays.
             unsafe {
                 run(c, $fname, Call::Get, |i| {
-                    let Some(vr) = slice(vr, nvr) else { return null_array(i, $fname, "vr", nvr) };
-                    let Some(out) = slice_mut(value, nvr) else { return null_array(i, $fname, "value", nvr) };
+                    let Some(vr) = slice(vr, nvr) else {
+                        return null_array(i, $fname, "vr", nvr);
+                    };
+                    let Some(out) = slice_mut(value, nvr) else {
+                        return null_array(i, $fname, "value", nvr);
+                    };
                     i.$method(vr, out)
                 })
             }
@@ -418,8 +451,12 @@ macro_rules! setter {
             // SAFETY: FMI contract for the arrays.
             unsafe {
                 run(c, $fname, Call::Set, |i| {
-                    let Some(vr) = slice(vr, nvr) else { return null_array(i, $fname, "vr", nvr) };
-                    let Some(v) = slice(value, nvr) else { return null_array(i, $fname, "value", nvr) };
+                    let Some(vr) = slice(vr, nvr) else {
+                        return null_array(i, $fname, "vr", nvr);
+                    };
+                    let Some(v) = slice(value, nvr) else {
+                        return null_array(i, $fname, "value", nvr);
+                    };
                     i.$method(vr, v)
                 })
             }
@@ -444,7 +481,9 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     // SAFETY: FMI contract for the arrays.
     unsafe {
         run(c, "fmi2GetBoolean", Call::Get, |i| {
-            let Some(vr) = slice(vr, nvr) else { return null_array(i, "fmi2GetBoolean", "vr", nvr) };
+            let Some(vr) = slice(vr, nvr) else {
+                return null_array(i, "fmi2GetBoolean", "vr", nvr);
+            };
             let Some(out) = slice_mut(value, nvr) else {
                 return null_array(i, "fmi2GetBoolean", "value", nvr);
             };
@@ -470,8 +509,12 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     // SAFETY: FMI contract for the arrays.
     unsafe {
         run(c, "fmi2SetBoolean", Call::Set, |i| {
-            let Some(vr) = slice(vr, nvr) else { return null_array(i, "fmi2SetBoolean", "vr", nvr) };
-            let Some(v) = slice(value, nvr) else { return null_array(i, "fmi2SetBoolean", "value", nvr) };
+            let Some(vr) = slice(vr, nvr) else {
+                return null_array(i, "fmi2SetBoolean", "vr", nvr);
+            };
+            let Some(v) = slice(value, nvr) else {
+                return null_array(i, "fmi2SetBoolean", "value", nvr);
+            };
             let b: Vec<bool> = v.iter().map(|x| *x != FMI2_FALSE).collect();
             i.set_boolean(vr, &b)
         })
@@ -491,7 +534,9 @@ pub unsafe extern "C" fn fmi2GetString(
     // SAFETY: FMI contract for the arrays.
     unsafe {
         run(c, "fmi2GetString", Call::Get, |i| {
-            let Some(vr) = slice(vr, nvr) else { return null_array(i, "fmi2GetString", "vr", nvr) };
+            let Some(vr) = slice(vr, nvr) else {
+                return null_array(i, "fmi2GetString", "vr", nvr);
+            };
             let Some(out) = slice_mut(value, nvr) else {
                 return null_array(i, "fmi2GetString", "value", nvr);
             };
@@ -512,14 +557,22 @@ pub unsafe extern "C" fn fmi2SetString(
     // SAFETY: FMI contract for the arrays and strings.
     unsafe {
         run(c, "fmi2SetString", Call::Set, |i| {
-            let Some(vr) = slice(vr, nvr) else { return null_array(i, "fmi2SetString", "vr", nvr) };
-            let Some(v) = slice(value, nvr) else { return null_array(i, "fmi2SetString", "value", nvr) };
+            let Some(vr) = slice(vr, nvr) else {
+                return null_array(i, "fmi2SetString", "vr", nvr);
+            };
+            let Some(v) = slice(value, nvr) else {
+                return null_array(i, "fmi2SetString", "value", nvr);
+            };
             let mut strings = Vec::with_capacity(nvr);
             for (r, p) in vr.iter().zip(v) {
                 match string(*p) {
                     Some(Ok(s)) => strings.push(s),
-                    Some(Err(e)) => return i.fail(&format!("fmi2SetString: value reference {r}: {e}")),
-                    None => return i.fail(&format!("fmi2SetString: value reference {r}: null string")),
+                    Some(Err(e)) => {
+                        return i.fail(&format!("fmi2SetString: value reference {r}: {e}"))
+                    }
+                    None => {
+                        return i.fail(&format!("fmi2SetString: value reference {r}: null string"))
+                    }
                 }
             }
             i.set_string(vr, &strings)
@@ -543,7 +596,10 @@ unsafe fn state_box<'a>(s: Fmi2FmuState) -> Option<&'a mut FmuStateBox> {
 /// # Safety
 /// FMI 2.0 calling contract.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2StatusRaw {
+pub unsafe extern "C" fn fmi2GetFMUstate(
+    c: Fmi2Component,
+    state: *mut Fmi2FmuState,
+) -> Fmi2StatusRaw {
     // SAFETY: FMI contract.
     unsafe {
         run(c, "fmi2GetFMUstate", Call::FmuState, |i| {
@@ -555,7 +611,9 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuSt
             } else {
                 match state_box(*slot) {
                     Some(b) => Some(b),
-                    None => return i.fail("fmi2GetFMUstate: *FMUstate is not a state of this library"),
+                    None => {
+                        return i.fail("fmi2GetFMUstate: *FMUstate is not a state of this library")
+                    }
                 }
             };
             match i.get_fmu_state(reuse) {
@@ -576,9 +634,11 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuSt
 pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2StatusRaw {
     // SAFETY: FMI contract.
     unsafe {
-        run(c, "fmi2SetFMUstate", Call::FmuState, |i| match state_box(state) {
-            Some(b) => i.set_fmu_state(b),
-            None => i.fail("fmi2SetFMUstate: FMUstate is null or not a state of this library"),
+        run(c, "fmi2SetFMUstate", Call::FmuState, |i| {
+            match state_box(state) {
+                Some(b) => i.set_fmu_state(b),
+                None => i.fail("fmi2SetFMUstate: FMUstate is null or not a state of this library"),
+            }
         })
     }
 }
@@ -586,11 +646,16 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) 
 /// # Safety
 /// FMI 2.0 calling contract.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2StatusRaw {
+pub unsafe extern "C" fn fmi2FreeFMUstate(
+    c: Fmi2Component,
+    state: *mut Fmi2FmuState,
+) -> Fmi2StatusRaw {
     // SAFETY: FMI contract.
     unsafe {
         run(c, "fmi2FreeFMUstate", Call::FmuState, |i| {
-            let Some(slot) = state.as_mut() else { return Status::Ok };
+            let Some(slot) = state.as_mut() else {
+                return Status::Ok;
+            };
             if slot.is_null() {
                 return Status::Ok;
             }
@@ -617,7 +682,9 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     unsafe {
         run(c, "fmi2SerializedFMUstateSize", Call::FmuState, |i| {
             let Some(b) = state_box(state) else {
-                return i.fail("fmi2SerializedFMUstateSize: FMUstate is null or not a state of this library");
+                return i.fail(
+                    "fmi2SerializedFMUstateSize: FMUstate is null or not a state of this library",
+                );
             };
             let Some(size) = size.as_mut() else {
                 return i.fail("fmi2SerializedFMUstateSize: size is a null pointer");
@@ -646,7 +713,9 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     unsafe {
         run(c, "fmi2SerializeFMUstate", Call::FmuState, |i| {
             let Some(b) = state_box(state) else {
-                return i.fail("fmi2SerializeFMUstate: FMUstate is null or not a state of this library");
+                return i.fail(
+                    "fmi2SerializeFMUstate: FMUstate is null or not a state of this library",
+                );
             };
             let bytes = match i.serialize_fmu_state(b) {
                 Ok(bytes) => bytes,
@@ -717,12 +786,17 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
 ) -> Fmi2StatusRaw {
     // SAFETY: FMI contract.
     unsafe {
-        run(c, "fmi2GetDirectionalDerivative", Call::GetDirectionalDerivative, |i| {
-            i.logger().error(
+        run(
+            c,
+            "fmi2GetDirectionalDerivative",
+            Call::GetDirectionalDerivative,
+            |i| {
+                i.logger().error(
                 "fmi2GetDirectionalDerivative: not provided (providesDirectionalDerivative is false)",
             );
-            Status::Error
-        })
+                Status::Error
+            },
+        )
     }
 }
 
@@ -738,13 +812,18 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
 ) -> Fmi2StatusRaw {
     // SAFETY: FMI contract.
     unsafe {
-        run(c, "fmi2SetRealInputDerivatives", Call::SetRealInputDerivatives, |i| {
-            i.logger().error(
-                "fmi2SetRealInputDerivatives: inputs are held constant over a step \
+        run(
+            c,
+            "fmi2SetRealInputDerivatives",
+            Call::SetRealInputDerivatives,
+            |i| {
+                i.logger().error(
+                    "fmi2SetRealInputDerivatives: inputs are held constant over a step \
                  (canInterpolateInputs is false)",
-            );
-            Status::Error
-        })
+                );
+                Status::Error
+            },
+        )
     }
 }
 
@@ -760,11 +839,17 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
 ) -> Fmi2StatusRaw {
     // SAFETY: FMI contract.
     unsafe {
-        run(c, "fmi2GetRealOutputDerivatives", Call::GetRealOutputDerivatives, |i| {
-            i.logger()
-                .error("fmi2GetRealOutputDerivatives: not provided (maxOutputDerivativeOrder is 0)");
-            Status::Error
-        })
+        run(
+            c,
+            "fmi2GetRealOutputDerivatives",
+            Call::GetRealOutputDerivatives,
+            |i| {
+                i.logger().error(
+                    "fmi2GetRealOutputDerivatives: not provided (maxOutputDerivativeOrder is 0)",
+                );
+                Status::Error
+            },
+        )
     }
 }
 
@@ -800,7 +885,11 @@ pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2StatusRaw {
 /// # Safety
 /// FMI 2.0 calling contract.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2StatusRaw) -> Fmi2StatusRaw {
+pub unsafe extern "C" fn fmi2GetStatus(
+    c: Fmi2Component,
+    kind: c_int,
+    value: *mut Fmi2StatusRaw,
+) -> Fmi2StatusRaw {
     // SAFETY: FMI contract.
     unsafe {
         run(c, "fmi2GetStatus", Call::GetStatus, |i| {
@@ -815,12 +904,18 @@ pub unsafe extern "C" fn fmi2GetStatus(c: Fmi2Component, kind: c_int, value: *mu
 /// # Safety
 /// FMI 2.0 calling contract.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetRealStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Real) -> Fmi2StatusRaw {
+pub unsafe extern "C" fn fmi2GetRealStatus(
+    c: Fmi2Component,
+    kind: c_int,
+    value: *mut Fmi2Real,
+) -> Fmi2StatusRaw {
     // SAFETY: FMI contract.
     unsafe {
-        run(c, "fmi2GetRealStatus", Call::GetStatus, |i| match value.as_mut() {
-            Some(v) => i.get_real_status(kind, v),
-            None => i.fail("fmi2GetRealStatus: value is a null pointer"),
+        run(c, "fmi2GetRealStatus", Call::GetStatus, |i| {
+            match value.as_mut() {
+                Some(v) => i.get_real_status(kind, v),
+                None => i.fail("fmi2GetRealStatus: value is a null pointer"),
+            }
         })
     }
 }
@@ -828,7 +923,11 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: Fmi2Component, kind: c_int, value:
 /// # Safety
 /// FMI 2.0 calling contract.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Integer) -> Fmi2StatusRaw {
+pub unsafe extern "C" fn fmi2GetIntegerStatus(
+    c: Fmi2Component,
+    kind: c_int,
+    value: *mut Fmi2Integer,
+) -> Fmi2StatusRaw {
     // SAFETY: FMI contract.
     unsafe {
         run(c, "fmi2GetIntegerStatus", Call::GetStatus, |i| {
@@ -843,7 +942,11 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, kind: c_int, val
 /// # Safety
 /// FMI 2.0 calling contract.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Boolean) -> Fmi2StatusRaw {
+pub unsafe extern "C" fn fmi2GetBooleanStatus(
+    c: Fmi2Component,
+    kind: c_int,
+    value: *mut Fmi2Boolean,
+) -> Fmi2StatusRaw {
     // SAFETY: FMI contract.
     unsafe {
         run(c, "fmi2GetBooleanStatus", Call::GetStatus, |i| {
@@ -863,7 +966,11 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, kind: c_int, val
 /// # Safety
 /// FMI 2.0 calling contract.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetStringStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2String) -> Fmi2StatusRaw {
+pub unsafe extern "C" fn fmi2GetStringStatus(
+    c: Fmi2Component,
+    kind: c_int,
+    value: *mut Fmi2String,
+) -> Fmi2StatusRaw {
     // SAFETY: FMI contract.
     unsafe {
         run(c, "fmi2GetStringStatus", Call::GetStatus, |i| {
@@ -882,9 +989,18 @@ mod tests {
 
     #[test]
     fn resource_uris() {
-        assert_eq!(resource_dir_from_uri("file:///a/b%20c/"), Some(PathBuf::from("/a/b c/")));
-        assert_eq!(resource_dir_from_uri("file:/a/b"), Some(PathBuf::from("/a/b")));
-        assert_eq!(resource_dir_from_uri("file://localhost/x"), Some(PathBuf::from("/x")));
+        assert_eq!(
+            resource_dir_from_uri("file:///a/b%20c/"),
+            Some(PathBuf::from("/a/b c/"))
+        );
+        assert_eq!(
+            resource_dir_from_uri("file:/a/b"),
+            Some(PathBuf::from("/a/b"))
+        );
+        assert_eq!(
+            resource_dir_from_uri("file://localhost/x"),
+            Some(PathBuf::from("/x"))
+        );
         assert_eq!(resource_dir_from_uri("file://otherhost/x"), None);
         assert_eq!(resource_dir_from_uri("http://x/y"), None);
         assert_eq!(resource_dir_from_uri("file:///bad%zz"), None);

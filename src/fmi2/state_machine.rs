@@ -3,7 +3,7 @@
 //!
 //! Plain Rust, no FFI: the exported functions ask here before doing anything.
 
-use crate::model::{Causality, Initial, VariableInfo, Variability};
+use crate::model::{Causality, Initial, Variability, VariableInfo};
 
 /// The states of a co-simulation instance. A synchronous FMU never reaches
 /// `StepInProgress` or `StepCanceled`: `fmi2DoStep` always finishes before returning.
@@ -131,18 +131,30 @@ mod tests {
 
     #[test]
     fn fixed_parameters_only_before_initialization_ends() {
-        let p = var(Causality::Parameter, Variability::Fixed, Some(Initial::Exact));
+        let p = var(
+            Causality::Parameter,
+            Variability::Fixed,
+            Some(Initial::Exact),
+        );
         assert!(may_set(&p, MachineState::Instantiated).is_ok());
         assert!(may_set(&p, MachineState::InitializationMode).is_ok());
         let e = may_set(&p, MachineState::StepComplete).unwrap_err();
         assert!(e.contains("fixed parameter"), "{e}");
-        let t = var(Causality::Parameter, Variability::Tunable, Some(Initial::Exact));
+        let t = var(
+            Causality::Parameter,
+            Variability::Tunable,
+            Some(Initial::Exact),
+        );
         assert!(may_set(&t, MachineState::StepComplete).is_ok());
     }
 
     #[test]
     fn outputs_are_never_settable_and_inputs_always_before_terminate() {
-        let o = var(Causality::Output, Variability::Continuous, Some(Initial::Calculated));
+        let o = var(
+            Causality::Output,
+            Variability::Continuous,
+            Some(Initial::Calculated),
+        );
         for s in [
             MachineState::Instantiated,
             MachineState::InitializationMode,

@@ -115,7 +115,6 @@ pub struct ControllerVars {
     pub voltage_critical: f64,
 }
 
-
 include!(concat!(env!("OUT_DIR"), "/QuadController_variables.rs"));
 
 /// The QuadController FMU model.
@@ -131,7 +130,9 @@ impl Model for QuadController {
     const LOG_CATEGORIES: &'static [&'static str] = &LOG_CATEGORIES;
 
     fn new(_env: &Environment) -> Self {
-        QuadController { vars: ControllerVars::start() }
+        QuadController {
+            vars: ControllerVars::start(),
+        }
     }
     fn vars(&self) -> &ControllerVars {
         &self.vars

@@ -88,7 +88,6 @@ pub struct PlantVars {
     pub max_touchdown_speed: f64,
 }
 
-
 include!(concat!(env!("OUT_DIR"), "/QuadPlant_variables.rs"));
 
 /// The QuadPlant FMU model.
@@ -104,7 +103,9 @@ impl Model for QuadPlant {
     const LOG_CATEGORIES: &'static [&'static str] = &LOG_CATEGORIES;
 
     fn new(_env: &Environment) -> Self {
-        QuadPlant { vars: PlantVars::start() }
+        QuadPlant {
+            vars: PlantVars::start(),
+        }
     }
     fn vars(&self) -> &PlantVars {
         &self.vars
