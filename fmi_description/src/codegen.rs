@@ -169,6 +169,15 @@ pub fn generate_rust(md: &ModelDescription, guid: &str, struct_name: &str) -> St
         } else {
             &format!("Option<{rust_ty}>")
         };
+        if vars.is_empty() {
+            writeln!(w, "    fn {get_fn}(&self, _vr: u32) -> {ret} {{ None }}").unwrap();
+            writeln!(
+                w,
+                "    fn {set_fn}(&mut self, _vr: u32, _value: {rust_ty}) -> bool {{ false }}"
+            )
+            .unwrap();
+            continue;
+        }
         writeln!(w, "    fn {get_fn}(&self, vr: u32) -> {ret} {{").unwrap();
         writeln!(w, "        match vr {{").unwrap();
         for v in &vars {
@@ -183,10 +192,9 @@ pub fn generate_rust(md: &ModelDescription, guid: &str, struct_name: &str) -> St
         writeln!(w, "            _ => None,").unwrap();
         writeln!(w, "        }}").unwrap();
         writeln!(w, "    }}").unwrap();
-        let vparam = if vars.is_empty() { "_value" } else { "value" };
         writeln!(
             w,
-            "    fn {set_fn}(&mut self, vr: u32, {vparam}: {rust_ty}) -> bool {{"
+            "    fn {set_fn}(&mut self, vr: u32, value: {rust_ty}) -> bool {{"
         )
         .unwrap();
         writeln!(w, "        match vr {{").unwrap();

@@ -57,7 +57,7 @@ pub fn package(layout: &Layout, content: &FmuContent, schema: &Path) -> Result<P
     let opts = SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip::DateTime::default());
-    let mut add = |zip: &mut zip::ZipWriter<File>, name: &str, data: &[u8]| -> Result<(), String> {
+    let add = |zip: &mut zip::ZipWriter<File>, name: &str, data: &[u8]| -> Result<(), String> {
         zip.start_file(name, opts).map_err(zip_err)?;
         zip.write_all(data)
             .map_err(|e| format!("writing {name}: {e}"))
