@@ -19,6 +19,7 @@
 
 pub mod battery;
 pub mod control;
+pub mod cosim;
 pub mod fmi2;
 pub mod fmu;
 pub mod math;
