@@ -297,17 +297,17 @@
     <!-- 52 -->
     <ScalarVariable name="battery.v_L" valueReference="52" causality="parameter" variability="fixed"
       description="Open-circuit voltage constant v_L of eq. (7)">
-      <Real unit="V" min="0" start="16.8"/>
+      <Real unit="V" min="0" start="14.4"/>
     </ScalarVariable>
     <!-- 53 -->
     <ScalarVariable name="battery.k_soe" valueReference="53" causality="parameter" variability="fixed"
       description="Linear SOE term of the open-circuit voltage (erratum 3; 0 gives eq. (7) exactly)">
-      <Real unit="V" start="0.0"/>
+      <Real unit="V" start="2.4"/>
     </ScalarVariable>
     <!-- 54 -->
     <ScalarVariable name="battery.lambda_b" valueReference="54" causality="parameter" variability="fixed"
       description="Knee amplitude lambda_b of eq. (7), negative so the voltage drops at low SOE">
-      <Real unit="V" start="-1.0"/>
+      <Real unit="V" start="-2.4"/>
     </ScalarVariable>
     <!-- 55 -->
     <ScalarVariable name="battery.gamma" valueReference="55" causality="parameter" variability="fixed"
@@ -317,7 +317,7 @@
     <!-- 56 -->
     <ScalarVariable name="battery.r0_init" valueReference="56" causality="parameter" variability="fixed"
       description="Initial internal resistance R0, eqs. (5), (6), (8)">
-      <Real unit="Ohm" min="1e-09" start="0.05"/>
+      <Real unit="Ohm" min="1e-09" start="0.04"/>
     </ScalarVariable>
     <!-- 57 -->
     <ScalarVariable name="battery.r0_drift" valueReference="57" causality="parameter" variability="fixed"
@@ -352,22 +352,22 @@
     <!-- 63 -->
     <ScalarVariable name="rotor.radius" valueReference="63" causality="parameter" variability="fixed"
       description="Rotor radius">
-      <Real unit="m" min="1e-06" start="0.1"/>
+      <Real unit="m" min="1e-06" start="0.0635"/>
     </ScalarVariable>
     <!-- 64 -->
     <ScalarVariable name="power.figure_of_merit" valueReference="64" causality="parameter" variability="fixed"
       description="Rotor figure of merit (ideal over actual induced power)">
-      <Real unit="1" min="1e-06" max="1" start="0.65"/>
+      <Real unit="1" min="1e-06" max="1" start="0.68"/>
     </ScalarVariable>
     <!-- 65 -->
     <ScalarVariable name="power.efficiency" valueReference="65" causality="parameter" variability="fixed"
       description="Motor and ESC efficiency, electrical to shaft power">
-      <Real unit="1" min="1e-06" max="1" start="0.8"/>
+      <Real unit="1" min="1e-06" max="1" start="0.85"/>
     </ScalarVariable>
     <!-- 66 -->
     <ScalarVariable name="power.profile_fraction" valueReference="66" causality="parameter" variability="fixed"
       description="Profile power as a fraction of the ideal hover power">
-      <Real unit="1" min="0" start="0.1"/>
+      <Real unit="1" min="0" start="0.10"/>
     </ScalarVariable>
     <!-- 67 -->
     <ScalarVariable name="power.drag_area" valueReference="67" causality="parameter" variability="fixed"
@@ -403,6 +403,16 @@
     <ScalarVariable name="max_touchdown_speed" valueReference="73" causality="parameter" variability="fixed"
       description="Touchdown speed above which the vehicle crashes">
       <Real unit="m/s" min="0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 74 -->
+    <ScalarVariable name="thrust.u_full" valueReference="74" causality="parameter" variability="fixed"
+      description="U_L_full of the voltage thrust law; 0: the loaded voltage of a full internal battery at hover power">
+      <Real unit="V" min="0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 75 -->
+    <ScalarVariable name="rotor.tip_speed" valueReference="75" causality="parameter" variability="fixed"
+      description="Rotor tip speed, for the advance ratio of the profile power">
+      <Real unit="m/s" min="1e-06" start="120.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -85,17 +85,17 @@
     <!-- 11 -->
     <ScalarVariable name="battery.v_L" valueReference="11" causality="parameter" variability="fixed"
       description="Open-circuit voltage constant v_L of eq. (7)">
-      <Real unit="V" min="0" start="16.8"/>
+      <Real unit="V" min="0" start="14.4"/>
     </ScalarVariable>
     <!-- 12 -->
     <ScalarVariable name="battery.k_soe" valueReference="12" causality="parameter" variability="fixed"
       description="Linear SOE term of the open-circuit voltage (erratum 3; 0 gives eq. (7) exactly)">
-      <Real unit="V" start="0.0"/>
+      <Real unit="V" start="2.4"/>
     </ScalarVariable>
     <!-- 13 -->
     <ScalarVariable name="battery.lambda_b" valueReference="13" causality="parameter" variability="fixed"
       description="Knee amplitude lambda_b of eq. (7), negative so the voltage drops at low SOE">
-      <Real unit="V" start="-1.0"/>
+      <Real unit="V" start="-2.4"/>
     </ScalarVariable>
     <!-- 14 -->
     <ScalarVariable name="battery.gamma" valueReference="14" causality="parameter" variability="fixed"
@@ -105,7 +105,7 @@
     <!-- 15 -->
     <ScalarVariable name="battery.r0_init" valueReference="15" causality="parameter" variability="fixed"
       description="Initial internal resistance R0, eqs. (5), (6), (8)">
-      <Real unit="Ohm" min="1e-09" start="0.05"/>
+      <Real unit="Ohm" min="1e-09" start="0.04"/>
     </ScalarVariable>
     <!-- 16 -->
     <ScalarVariable name="battery.r0_drift" valueReference="16" causality="parameter" variability="fixed"
