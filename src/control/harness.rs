@@ -3,8 +3,9 @@
 //! commanded direction), the controller sampled every `h` with zero-order hold, the plant
 //! integrated exactly for piecewise-constant force on a fine grid `dt`.
 
+use super::attitude::{desired_attitude, desired_rate_feedforward, AttitudeController};
 use super::position::{PositionController, PositionOutput};
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 
 /// Setpoint `(p_d, v_d, a_d)` as a function of time.
 pub type Setpoint = Box<dyn Fn(f64) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>)>;
@@ -23,6 +24,11 @@ pub struct Sim {
     pub wind: Box<dyn Fn(f64) -> Vector3<f64>>,
     pub p0: Vector3<f64>,
     pub v0: Vector3<f64>,
+    /// `None`: ideal attitude (thrust along the commanded direction). `Some`: the attitude
+    /// follows the rate command of this controller exactly (omega = omega_cmd, the plant's
+    /// default), the thrust acts along the actual -b3, yaw setpoint 0, feed-forward from
+    /// successive desired attitudes.
+    pub attitude: Option<AttitudeController>,
 }
 
 impl Sim {
@@ -39,6 +45,7 @@ impl Sim {
             wind: Box::new(|_| Vector3::zeros()),
             p0: sp,
             v0: Vector3::zeros(),
+            attitude: None,
         }
     }
 }
@@ -50,6 +57,8 @@ pub struct Trace {
     pub sp: Vec<Vector3<f64>>,
     pub lambda: Vec<f64>,
     pub out: Vec<PositionOutput>,
+    /// Angle between the actual and the commanded thrust direction (rad).
+    pub tilt_err: Vec<f64>,
 }
 
 impl Trace {
@@ -119,6 +128,8 @@ pub fn simulate(ctl: &mut PositionController, sim: &Sim) -> Trace {
     let dt = sim.h / n_sub as f64;
     let steps = (sim.t_end / sim.h).round() as usize;
     let mut tr = Trace::default();
+    let mut q = UnitQuaternion::identity();
+    let mut q_d_prev: Option<UnitQuaternion<f64>> = None;
     for k in 0..steps {
         let t = k as f64 * sim.h;
         let (sp_p, sp_v, sp_a) = (sim.setpoint)(t);
@@ -128,15 +139,38 @@ pub fn simulate(ctl: &mut PositionController, sim: &Sim) -> Trace {
         tr.p.push(p);
         tr.sp.push(sp_p);
         tr.lambda.push((sim.lambda)(t));
-        let force_dir = out.thrust_dir;
         let thrust = out.thrust;
+        let omega = match &sim.attitude {
+            None => Vector3::zeros(),
+            Some(att) => {
+                let q_d = desired_attitude(&out.thrust_dir, 0.0);
+                let ff = q_d_prev
+                    .map(|prev| desired_rate_feedforward(&prev, &q_d, sim.h))
+                    .unwrap_or_else(Vector3::zeros);
+                q_d_prev = Some(q_d);
+                att.rate_command(q.quaternion(), q_d.quaternion(), &ff)
+                    .omega
+            }
+        };
+        let actual_dir = |q: &UnitQuaternion<f64>| -(q * Vector3::z());
+        tr.tilt_err.push(if sim.attitude.is_some() {
+            actual_dir(&q).angle(&out.thrust_dir)
+        } else {
+            0.0
+        });
+        let cmd_dir = out.thrust_dir;
         tr.out.push(out);
         for j in 0..n_sub {
             let ts = t + j as f64 * dt;
-            let a =
-                Vector3::z() * g + (force_dir * ((sim.lambda)(ts) * thrust) + (sim.wind)(ts)) / m;
+            let dir = if sim.attitude.is_some() {
+                actual_dir(&q)
+            } else {
+                cmd_dir
+            };
+            let a = Vector3::z() * g + (dir * ((sim.lambda)(ts) * thrust) + (sim.wind)(ts)) / m;
             p += v * dt + a * (0.5 * dt * dt);
             v += a * dt;
+            q *= UnitQuaternion::from_scaled_axis(omega * dt);
         }
     }
     tr

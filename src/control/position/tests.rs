@@ -504,3 +504,43 @@ fn zoh_reference_model_is_exact() {
     let xd = ad * x0 + bd * w;
     assert!((xd - x).abs().max() < 1e-12, "{}", (xd - x).abs().max());
 }
+
+#[test]
+fn cascade_with_attitude_loop() {
+    // The position loop driving the real attitude loop (R follows the rate command,
+    // thrust along the actual -b3): a 1 m horizontal step and a 0.5 m climb at
+    // lambda = 0.85, h = 2 and 10 ms. Stable, settles, and the estimate is not corrupted
+    // by the attitude transient.
+    use crate::control::attitude::AttitudeController;
+    for kind in ControllerKind::ALL {
+        for h in [0.002, 0.01] {
+            let mut c = ctl(kind);
+            let mut sim = Sim::hover(h, 20.0, |_| 0.85);
+            sim.p0 = Vector3::new(-1.0, 0.5, -1.0);
+            sim.attitude = Some(AttitudeController::default());
+            let tr = simulate(&mut c, &sim);
+            let max_tilt_err = tr.tilt_err.iter().cloned().fold(0.0, f64::max);
+            let final_err = tr.rms_pos_err(15.0, 20.0);
+            eprintln!(
+                "{:6} h={h} cascade: max thrust-direction error {:.3} rad, RMS pos err \
+                 (t > 15 s) {:.4} m, loss est {:.4}",
+                kind.name(),
+                max_tilt_err,
+                final_err,
+                tr.out.last().unwrap().thrust_loss_est
+            );
+            if kind == ControllerKind::Pd {
+                let pred = M * G * (1.0 / 0.85 - 1.0) / PositionGains::KP_Z;
+                assert!(
+                    (final_err - pred).abs() < 0.01 * pred,
+                    "{final_err} vs {pred}"
+                );
+            } else {
+                assert!(final_err < 0.01, "{} h={h}: {final_err}", kind.name());
+            }
+            if kind.is_adaptive() {
+                assert!(tr.max_loss_err(12.0, 20.0) < 0.005);
+            }
+        }
+    }
+}
