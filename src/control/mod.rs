@@ -51,7 +51,9 @@
 //! ```
 //!
 //! `A_ref`, `B_ref` the PD closed loop of (19)-(20): per axis
-//! `dv/dt = a_d - (k_p/m)(p - p_d) - (k_v/m)(v - v_d)`.
+//! `dv/dt = a_d - (k_p/m)(p - p_d) - (k_v/m)(v - v_d)`. (Eq. (20) is printed with
+//! `-K_p/m, -K_v/m` in `B_ref`; the closed loop of (17) has `+K_p/m, +K_v/m` on `p_d, v_d`,
+//! which is what we use.)
 //!
 //! **MRAC (23)-(28).** Reference model `dx_ref/dt = A_ref x_ref + B_ref r` (23), mismatch
 //! `e = x - x_ref` (25), so `de/dt = A_ref e + B_p Phi Delta Theta`. With

@@ -39,7 +39,9 @@
 //!
 //! # Freezing and realignment
 //!
-//! `adapt = false` (disarmed, on the ground: no thrust to learn from) freezes
+//! The caller must pass `adapt = false` whenever the vehicle is not flying freely (disarmed,
+//! or armed but still resting on the ground: the ground reaction would be learned as lost
+//! thrust). `adapt = false` freezes
 //! `theta_hat` and the PID integral and marks the reference model / predictor for
 //! realignment: on the next call with `adapt = true` the model state is set to the measured
 //! state before anything else, so no mismatch accumulated while frozen reaches the
@@ -256,7 +258,7 @@ pub struct PositionController {
     /// `B_ref` of (20)/(24).
     b_ref: Matrix6x9,
     /// The Lyapunov solution used by the law: `P` of (27) (MRAC), (30) (CMRAC) or `P_pr`
-    /// of (34) (PMRAC); identity-free zero for PD and PID.
+    /// of (34) (PMRAC); zero for PD and PID.
     p_lyap: Matrix6<f64>,
     projection: Projection,
     theta_hat: f64,
@@ -267,6 +269,8 @@ pub struct PositionController {
     /// Set the model state to the measurement at the next adaptive call.
     realign: bool,
     disc: Option<ZohDiscretization>,
+    /// Thrust limit applied to `T_c` (N); infinity = none.
+    thrust_max: f64,
 }
 
 fn invalid(name: &str, reason: impl Into<String>) -> ControlError {
@@ -460,7 +464,27 @@ impl PositionController {
             integral: Vector3::zeros(),
             realign: true,
             disc: None,
+            thrust_max: f64::INFINITY,
         })
+    }
+
+    /// Limit the commanded thrust to `thrust_max` (N), e.g. the plant's `thrust_max`, so that
+    /// the controller knows what it really commands. While the limit is active the MRAC and
+    /// CMRAC laws and the PID integral are frozen (their reference models assume the
+    /// unsaturated loop; conditional integration), and the PMRAC predictor uses the
+    /// limited thrust in its model (it stays consistent and keeps learning).
+    /// Non-finite or non-positive values remove the limit.
+    pub fn set_thrust_max(&mut self, thrust_max: f64) {
+        self.thrust_max = if thrust_max.is_finite() && thrust_max > 0.0 {
+            thrust_max
+        } else {
+            f64::INFINITY
+        };
+    }
+
+    /// The thrust limit (N); infinity if none.
+    pub fn thrust_max(&self) -> f64 {
+        self.thrust_max
     }
 
     /// The selected controller.
@@ -592,7 +616,7 @@ impl PositionController {
         if !all_finite {
             self.realign = true;
             let theta = self.theta_hat();
-            let thrust = (m * self.g + theta).max(0.0);
+            let thrust = (m * self.g + theta).clamp(0.0, self.thrust_max);
             let dir = -e3;
             return PositionOutput {
                 f_d: dir * thrust,
@@ -620,7 +644,9 @@ impl PositionController {
         let n0 = f0.norm();
         let dir = if n0 > 1e-9 * m * self.g { f0 / n0 } else { -e3 };
         let theta = self.theta_hat();
-        let thrust = (n0 + theta).max(0.0);
+        let unlimited = (n0 + theta).max(0.0);
+        let thrust = unlimited.min(self.thrust_max);
+        let saturated = unlimited > self.thrust_max;
         let f_d = dir * thrust;
 
         let x = stack(p, v);
@@ -636,6 +662,7 @@ impl PositionController {
             let gamma_over_m = self.adaptive.gamma_theta / m;
             match self.kind {
                 ControllerKind::Pd => {}
+                ControllerKind::Pid if saturated => {}
                 ControllerKind::Pid => {
                     let lim = self.gains.integral_limit;
                     for i in 0..3 {
@@ -654,7 +681,9 @@ impl PositionController {
                     model_error = e;
                     let pe = self.p_lyap * e;
                     let y = -gamma_over_m * dir.dot(&pe.fixed_rows::<3>(3));
-                    self.theta_hat = self.projection.step(self.theta_hat, y, h);
+                    if !saturated {
+                        self.theta_hat = self.projection.step(self.theta_hat, y, h);
+                    }
                     // (23) / (29), exact ZOH with w = [r; x].
                     let (ad, bd) = self.discretization(h);
                     let mut w = SMatrix::<f64, 15, 1>::zeros();
@@ -672,8 +701,14 @@ impl PositionController {
                     let y = gamma_over_m * dir.dot(&pe.fixed_rows::<3>(3));
                     self.theta_hat = self.projection.step(self.theta_hat, y, h);
                     // (31): nominal model from the measurement (exact ZOH with constant
-                    // model acceleration) plus the exactly decaying prediction error.
-                    let a_model = sp_a + u_pd / m;
+                    // model acceleration) plus the exactly decaying prediction error. The
+                    // model acceleration g e3 + (T_c - theta_hat) Phi / m equals the velocity
+                    // row of A_ref x + B_ref r, a_d + u_bl/m, when the thrust is not limited.
+                    let a_model = if saturated {
+                        self.g * e3 + dir * ((thrust - theta) / m)
+                    } else {
+                        sp_a + u_pd / m
+                    };
                     let p_next = p + v * h + a_model * (0.5 * h * h);
                     let v_next = v + a_model * h;
                     let mut next = stack(&p_next, &v_next);

@@ -544,3 +544,32 @@ fn cascade_with_attitude_loop() {
         }
     }
 }
+
+#[test]
+fn thrust_limit() {
+    // lambda = 0.6 needs T_c = m g / 0.6 = 13.1 N; the limit 12 N cannot hold altitude.
+    // PMRAC keeps a consistent model: the estimate still converges to the lost thrust of
+    // the limited command, (1 - lambda) * 12 N = 4.8 N; MRAC freezes while saturated.
+    let t_max = 12.0;
+    for kind in [
+        ControllerKind::Pmrac,
+        ControllerKind::Mrac,
+        ControllerKind::Pid,
+    ] {
+        let mut c = ctl(kind);
+        c.set_thrust_max(t_max);
+        let tr = simulate(&mut c, &Sim::hover(0.002, 4.0, |_| 0.6));
+        assert!(tr.out.iter().all(|o| o.thrust <= t_max));
+        match kind {
+            ControllerKind::Pmrac => {
+                let th = c.theta_hat();
+                assert!((th - 0.4 * t_max).abs() < 0.05, "{th}");
+            }
+            ControllerKind::Mrac => assert!(c.theta_hat() < 4.0, "{}", c.theta_hat()),
+            _ => assert!(c.integral_force().z.abs() < 0.5, "{}", c.integral_force()),
+        }
+    }
+    let mut c = ctl(ControllerKind::Pd);
+    c.set_thrust_max(f64::NAN);
+    assert_eq!(c.thrust_max(), f64::INFINITY);
+}
