@@ -1,5 +1,5 @@
 //! Attitude planning and the body-rate law (the inner loop the paper takes from its
-//! ref. [17] and assumes fast: R ~ R_d).
+//! ref. \[17\] and assumes fast: R ~ R_d).
 //!
 //! - [`desired_attitude`]: `R_d = [b1_d, b2_d, b3_d]` with `b3_d = -Phi` (body z down,
 //!   thrust along -b3 = the desired thrust direction `Phi = f_d/|f_d|`), and heading from

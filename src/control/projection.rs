@@ -1,5 +1,5 @@
 //! Projection operator for the scalar estimate `theta_hat` (Lavretsky & Wise, "Robust and
-//! Adaptive Control", sec. 11.4; the paper's ref. [22, p. 239]).
+//! Adaptive Control", sec. 11.4; the paper's ref. \[22, p. 239\]).
 //!
 //! Smooth projection with a boundary layer. With centre `c = (theta_min + theta_max)/2`,
 //! half-width `d = (theta_max - theta_min)/2` and inner half-width `d_in = (1 - eps) d`,
