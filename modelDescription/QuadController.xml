@@ -268,37 +268,37 @@
     <!-- 47 -->
     <ScalarVariable name="kp.xy" valueReference="47" causality="parameter" variability="fixed"
       description="Position gain K_p, north and east, eq. (17)">
-      <Real unit="N/m" min="0" start="4.0"/>
+      <Real unit="N/m" min="0" start="6.0"/>
     </ScalarVariable>
     <!-- 48 -->
     <ScalarVariable name="kp.z" valueReference="48" causality="parameter" variability="fixed"
       description="Position gain K_p, down, eq. (17)">
-      <Real unit="N/m" min="0" start="6.0"/>
+      <Real unit="N/m" min="0" start="10.0"/>
     </ScalarVariable>
     <!-- 49 -->
     <ScalarVariable name="kv.xy" valueReference="49" causality="parameter" variability="fixed"
       description="Velocity gain K_v, north and east, eq. (17)">
-      <Real unit="N.s/m" min="0" start="3.0"/>
+      <Real unit="N.s/m" min="0" start="4.0"/>
     </ScalarVariable>
     <!-- 50 -->
     <ScalarVariable name="kv.z" valueReference="50" causality="parameter" variability="fixed"
       description="Velocity gain K_v, down, eq. (17)">
-      <Real unit="N.s/m" min="0" start="4.0"/>
+      <Real unit="N.s/m" min="0" start="5.0"/>
     </ScalarVariable>
     <!-- 51 -->
     <ScalarVariable name="ki.xy" valueReference="51" causality="parameter" variability="fixed"
       description="Integral gain of the PID comparison, north and east">
-      <Real unit="N/m" min="0" start="1.0"/>
+      <Real unit="N/m" min="0" start="2.0"/>
     </ScalarVariable>
     <!-- 52 -->
     <ScalarVariable name="ki.z" valueReference="52" causality="parameter" variability="fixed"
       description="Integral gain of the PID comparison, down">
-      <Real unit="N/m" min="0" start="2.0"/>
+      <Real unit="N/m" min="0" start="4.0"/>
     </ScalarVariable>
     <!-- 53 -->
     <ScalarVariable name="gamma_theta" valueReference="53" causality="parameter" variability="fixed"
       description="Adaptation gain gamma_Theta, eqs. (26), (33)">
-      <Real unit="1" min="0" start="50.0"/>
+      <Real unit="1" min="0" start="200.0"/>
     </ScalarVariable>
     <!-- 54 -->
     <ScalarVariable name="theta_min" valueReference="54" causality="parameter" variability="fixed"
@@ -307,8 +307,8 @@
     </ScalarVariable>
     <!-- 55 -->
     <ScalarVariable name="theta_max" valueReference="55" causality="parameter" variability="fixed"
-      description="Upper bound of theta_hat kept by the projection operator">
-      <Real unit="N" start="5.0"/>
+      description="Upper bound of theta_hat kept by the projection operator (default m g: estimated loss up to 0.5)">
+      <Real unit="N" start="7.848"/>
     </ScalarVariable>
     <!-- 56 -->
     <ScalarVariable name="theta_init" valueReference="56" causality="parameter" variability="fixed"
@@ -318,7 +318,7 @@
     <!-- 57 -->
     <ScalarVariable name="cmrac.l" valueReference="57" causality="parameter" variability="fixed"
       description="Output-injection gain L (diagonal) of the CMRAC reference model, eq. (29)">
-      <Real unit="1/s" min="0" start="5.0"/>
+      <Real unit="1/s" min="0" start="1.0"/>
     </ScalarVariable>
     <!-- 58 -->
     <ScalarVariable name="pmrac.k_pr" valueReference="58" causality="parameter" variability="fixed"
@@ -327,13 +327,13 @@
     </ScalarVariable>
     <!-- 59 -->
     <ScalarVariable name="att.k" valueReference="59" causality="parameter" variability="fixed"
-      description="Attitude gain of the rate command law">
+      description="Attitude gain of the rate command law, roll and pitch">
       <Real unit="1/s" min="0" start="8.0"/>
     </ScalarVariable>
     <!-- 60 -->
     <ScalarVariable name="omega_max" valueReference="60" causality="parameter" variability="fixed"
       description="Saturation of the body-rate command">
-      <Real unit="rad/s" min="0" start="3.0"/>
+      <Real unit="rad/s" min="0" start="3.5"/>
     </ScalarVariable>
     <!-- 61 -->
     <ScalarVariable name="yaw_sp" valueReference="61" causality="parameter" variability="tunable"
@@ -534,6 +534,16 @@
     <ScalarVariable name="voltage_critical" valueReference="100" causality="parameter" variability="fixed"
       description="Voltage policy: land in place below this loaded voltage">
       <Real unit="V" min="0" start="13.2"/>
+    </ScalarVariable>
+    <!-- 101 -->
+    <ScalarVariable name="att.k_yaw" valueReference="101" causality="parameter" variability="fixed"
+      description="Attitude gain of the rate command law, yaw">
+      <Real unit="1/s" min="0" start="4.0"/>
+    </ScalarVariable>
+    <!-- 102 -->
+    <ScalarVariable name="ki.limit" valueReference="102" causality="parameter" variability="fixed"
+      description="Anti-windup bound of the PID integral force, per axis">
+      <Real unit="N" min="0" start="5.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
