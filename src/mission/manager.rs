@@ -1,0 +1,156 @@
+//! [`MissionManager`]: trajectory, return threshold (44), automaton and setpoint generator
+//! (40)-(42) wired together for one control step. This is the piece the controller FMU
+//! drives once per `doStep`.
+//!
+//! Per step: sample the reference at the automaton's t_gen, compute dT_M from the distance
+//! to the pad (eq. 44; `dT_M_max` when no calibration is given), run the automaton, then the
+//! setpoint generator with the mode's error and gains. p_d is set to the measured position
+//! at the first step and while the motors are off (q = 4, setpoint at rest there), and is
+//! continuous across every other mode change.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use super::automaton::{Automaton, AutomatonInput, AutomatonOutput, Mode};
+use super::error::MissionError;
+use super::params::MissionParams;
+use super::setpoint::{Setpoint, SetpointGenerator};
+use super::threshold::{Calibration, ReturnThreshold};
+use super::trajectory::{RefPoint, Trajectory};
+
+type V3 = Vector3<f64>;
+
+/// Measurements for one step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MissionInputs {
+    /// Position, NED, m.
+    pub p: V3,
+    /// Velocity, NED, m/s.
+    pub v: V3,
+    /// Normalized estimated thrust loss (the controller's previous output).
+    pub thrust_loss_est: f64,
+    /// Resting on the ground.
+    pub on_ground: bool,
+    /// Battery restored on the pad.
+    pub charge_complete: bool,
+    /// Loaded voltage, V (voltage policy).
+    pub voltage: f64,
+}
+
+/// Everything one step produces.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MissionOutputs {
+    /// p_d, v_d, a_d for the position controller.
+    pub setpoint: Setpoint,
+    /// p_r, v_r, a_r at this step's t_gen.
+    pub reference: RefPoint,
+    /// dT_M of eq. (44) used this step.
+    pub dt_m: f64,
+    /// |p - p_r(t_gen)|.
+    pub tracking_error: f64,
+    /// The automaton's outputs (mode, j, t_gen, armed, status, transitions, ...).
+    pub automaton: AutomatonOutput,
+}
+
+/// The mission manager.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MissionManager {
+    params: MissionParams,
+    trajectory: Trajectory,
+    threshold: Option<ReturnThreshold>,
+    automaton: Automaton,
+    setpoint: SetpointGenerator,
+}
+
+impl MissionManager {
+    /// Validate the parameters and build the manager. Without a calibration dT_M is the
+    /// constant `dT_M_max`.
+    pub fn new(
+        params: MissionParams,
+        trajectory: Trajectory,
+        calibration: Option<&Calibration>,
+    ) -> Result<Self, MissionError> {
+        params.validate()?;
+        let threshold = calibration
+            .map(|c| ReturnThreshold::new(c, params.t_land, params.k_safety, params.dt_m_max));
+        let automaton = Automaton::new(params.clone(), trajectory.duration());
+        Ok(MissionManager {
+            params,
+            trajectory,
+            threshold,
+            automaton,
+            setpoint: SetpointGenerator::new(),
+        })
+    }
+
+    /// The automaton (mode, t_gen, status, ...).
+    pub fn automaton(&self) -> &Automaton {
+        &self.automaton
+    }
+
+    /// The trajectory.
+    pub fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &MissionParams {
+        &self.params
+    }
+
+    /// The return threshold, when calibrated.
+    pub fn threshold(&self) -> Option<&ReturnThreshold> {
+        self.threshold.as_ref()
+    }
+
+    /// dT_M at position `p` (eq. 44).
+    pub fn dt_m_at(&self, p: &V3) -> f64 {
+        let d = self.params.psi_perp(p).norm();
+        match &self.threshold {
+            Some(t) => t.dt_m(d, self.params.return_speed()),
+            None => self.params.dt_m_max,
+        }
+    }
+
+    /// One control step of length `h`.
+    pub fn step(&mut self, inp: &MissionInputs, h: f64) -> MissionOutputs {
+        let reference = self.trajectory.sample(self.automaton.t_gen());
+        let dt_m = self.dt_m_at(&inp.p);
+        let out = self.automaton.update(
+            &AutomatonInput {
+                p: inp.p,
+                v: inp.v,
+                thrust_loss_est: inp.thrust_loss_est,
+                on_ground: inp.on_ground,
+                charge_complete: inp.charge_complete,
+                voltage: inp.voltage,
+                dt_m,
+                reference,
+            },
+            h,
+        );
+        let setpoint = if out.mode == Mode::Disarm {
+            self.setpoint.reset(inp.p);
+            Setpoint {
+                p: inp.p,
+                v: V3::zeros(),
+                a: V3::zeros(),
+            }
+        } else {
+            if !self.setpoint.is_initialized() {
+                self.setpoint.reset(inp.p);
+            }
+            let g = out.gains;
+            let t = &out.target;
+            self.setpoint
+                .update(&t.eps, &t.eps_dot, &t.v_r, &t.a_r, g.v_m, &g.k_eps, h)
+        };
+        MissionOutputs {
+            setpoint,
+            reference,
+            dt_m,
+            tracking_error: (inp.p - reference.p).norm(),
+            automaton: out,
+        }
+    }
+}
