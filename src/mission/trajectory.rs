@@ -511,7 +511,7 @@ impl Trajectory {
         let mut pts: Vec<V3> = Vec::with_capacity(2 * lanes + 4);
         for k in 0..lanes {
             let y = ya + k as f64 * s;
-            if k % 2 == 0 {
+            if k & 1 == 0 {
                 pts.push(V3::new(xa, y, z));
                 pts.push(V3::new(xb, y, z));
             } else {
@@ -521,7 +521,7 @@ impl Trajectory {
         }
         let y_last = ya + (lanes - 1) as f64 * s;
         pts.pop();
-        if lanes % 2 == 0 {
+        if lanes & 1 == 0 {
             // The last lane ends on the west edge, heading south (-x): close along x = xa - s.
             pts.push(V3::new(xa - s, y_last, z));
             pts.push(V3::new(xa - s, ya, z));
