@@ -555,3 +555,57 @@ fn serialized_manager_resumes_bit_identically() {
     }
     assert_eq!(original, copy);
 }
+
+#[test]
+fn gust_freezes_t_gen_until_back_on_the_trajectory() {
+    let mut sim = Sim::new(MissionParams::default(), circle(), linear_loss(0.0));
+    sim.run(40.0);
+    assert_eq!(sim.mode(), Mode::Tracking);
+    let tg = sim.mgr.automaton().t_gen();
+    // A gust displaces the vehicle by 0.3 m (> R_t).
+    sim.p.y += 0.3;
+    sim.step();
+    assert_eq!(sim.mode(), Mode::Approach);
+    let frozen = sim.mgr.automaton().t_gen();
+    assert_eq!(frozen, tg, "the guard is evaluated before t_gen advances");
+    let n = sim.steps.len();
+    sim.run(20.0);
+    let back = sim.steps[n..]
+        .iter()
+        .position(|s| s.out.automaton.mode == Mode::Tracking)
+        .expect("back to tracking");
+    assert!(sim.steps[n..n + back]
+        .iter()
+        .all(|s| s.out.automaton.t_gen == frozen));
+    let s = &sim.steps[n + back];
+    assert!(s.out.tracking_error <= MissionParams::default().tracking_r_m);
+    // 1 -> 0 -> 1 and nothing else.
+    let seq: Vec<(i32, i32)> = sim
+        .transitions
+        .iter()
+        .map(|(_, _, t)| (t.from.code(), t.to.code()))
+        .collect();
+    assert_eq!(seq, vec![(-1, 0), (0, 1), (1, 0), (0, 1)]);
+}
+
+#[test]
+fn estimate_dithering_at_the_threshold_does_not_chatter() {
+    // The estimate sits at dT_M +- 0.005 for a long time (worst case for the return guard):
+    // exactly one return, no resume, no extra switches.
+    let loss: LossFn = Box::new(|t| (0.002 * t).min(0.2));
+    let mut sim = Sim::new(MissionParams::default(), circle(), loss);
+    sim.noise = 0.005;
+    sim.run(140.0);
+    let seq: Vec<(i32, i32)> = sim
+        .transitions
+        .iter()
+        .map(|(_, _, t)| (t.from.code(), t.to.code()))
+        .collect();
+    // Take-off, tracking, return; after the recharge the estimate restarts from 0.
+    assert_eq!(
+        &seq[..5],
+        &[(-1, 0), (0, 1), (1, 2), (2, 3), (3, 4)],
+        "{seq:?}"
+    );
+    assert!(seq.len() <= 8, "{seq:?}");
+}

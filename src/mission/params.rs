@@ -385,7 +385,8 @@ mod tests {
 
     #[test]
     fn validation_names_the_parameter() {
-        let cases: Vec<(Box<dyn Fn(&mut MissionParams)>, &str)> = vec![
+        type Edit = Box<dyn Fn(&mut MissionParams)>;
+        let cases: Vec<(Edit, &str)> = vec![
             (Box::new(|p| p.r_m = 0.3), "`r_m`"),
             (Box::new(|p| p.tracking_r_m = 0.2), "`R_m`"),
             (Box::new(|p| p.dt_m_max = 0.4), "`dT_M_max`"),

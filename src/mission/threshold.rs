@@ -285,7 +285,9 @@ fn make_monotone(knots: &[f64; 4], values: &mut [f64; 4], slopes: &mut [f64; 4])
 }
 
 /// The result of an endurance-test calibration, shipped as a JSON resource of the
-/// controller FMU (`serde_json`).
+/// controller FMU (`serde_json`). Note: serde_json without its `float_roundtrip` feature may
+/// parse a float one ulp away from the written value; harmless for a calibration, but FMU
+/// states (which must resume bit-identically) should be serialized with `bincode`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Calibration {
     /// [`CALIBRATION_FORMAT_VERSION`].
