@@ -388,6 +388,12 @@ pub enum Trajectory {
         /// The closed path built from the above.
         path: Path,
     },
+    /// Hold one point: the endurance test of section 4 (hover until the thrust loss
+    /// saturates) that calibrates eq. (44).
+    Hover {
+        /// The point, NED, m.
+        p: V3,
+    },
     /// A waypoint route with rounded corners.
     Waypoints {
         /// Where it came from (file name), for messages.
@@ -422,6 +428,18 @@ fn check_altitude(z: f64) -> Result<(), MissionError> {
 }
 
 impl Trajectory {
+    /// Hold `(x, y, z)` (NED, `z <= 0`).
+    pub fn hover(x: f64, y: f64, z: f64) -> Result<Trajectory, MissionError> {
+        check_altitude(z)?;
+        if !(x.is_finite() && y.is_finite()) {
+            return Err(MissionError::param(
+                "pad.x",
+                format!("the hover point must be finite, got ({x}, {y})"),
+            ));
+        }
+        Ok(Trajectory::Hover { p: V3::new(x, y, z) })
+    }
+
     /// A circle of `radius` around `(center_x, center_y)` at NED height `z`, flown at `speed`.
     pub fn circle(
         center_x: f64,
@@ -630,6 +648,7 @@ impl Trajectory {
             Trajectory::Circle { speed, .. }
             | Trajectory::Lawnmower { speed, .. }
             | Trajectory::Waypoints { speed, .. } => *speed,
+            Trajectory::Hover { .. } => 0.0,
         }
     }
 
@@ -637,6 +656,7 @@ impl Trajectory {
     pub fn length(&self) -> f64 {
         match self {
             Trajectory::Circle { radius, .. } => 2.0 * std::f64::consts::PI * radius,
+            Trajectory::Hover { .. } => 0.0,
             Trajectory::Lawnmower { path, .. } | Trajectory::Waypoints { path, .. } => {
                 path.length()
             }
@@ -647,6 +667,7 @@ impl Trajectory {
     pub fn min_turn_radius(&self) -> f64 {
         match self {
             Trajectory::Circle { radius, .. } => *radius,
+            Trajectory::Hover { .. } => f64::INFINITY,
             Trajectory::Lawnmower { path, .. } | Trajectory::Waypoints { path, .. } => {
                 path.min_radius()
             }
@@ -666,7 +687,7 @@ impl Trajectory {
     /// The path, for the path-based kinds (None for the analytic circle).
     pub fn path(&self) -> Option<&Path> {
         match self {
-            Trajectory::Circle { .. } => None,
+            Trajectory::Circle { .. } | Trajectory::Hover { .. } => None,
             Trajectory::Lawnmower { path, .. } | Trajectory::Waypoints { path, .. } => Some(path),
         }
     }
@@ -691,6 +712,7 @@ impl Trajectory {
             }
             Trajectory::Lawnmower { path, speed, .. }
             | Trajectory::Waypoints { path, speed, .. } => path.sample(speed * t_gen, *speed),
+            Trajectory::Hover { p } => RefPoint::at_rest(*p),
         }
     }
 }
