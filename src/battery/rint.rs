@@ -246,11 +246,18 @@ impl RintBattery {
     /// eqs. (3), (4) with erratum 2 and the discharge factor.
     pub fn derivatives_at(&self, soe: f64, p_demand: f64) -> (f64, f64, Electrical) {
         let e = self.electrical_at(soe, p_demand);
+        let (dsoe, dsoc) = self.derivatives_from(&e);
+        (dsoe, dsoc, e)
+    }
+
+    /// (dSOE/dt, dSOC/dt) for an operating point `e` computed at the current R0:
+    /// `-df (P_delivered + I_L^2 R0) / E_crit` and `-df I_L / (3600 Q_c)`.
+    pub fn derivatives_from(&self, e: &Electrical) -> (f64, f64) {
         let df = self.params.discharge_factor;
         let p_tot = e.power_delivered + e.current * e.current * self.r0;
         let dsoe = -df * p_tot / self.params.energy_j();
         let dsoc = -df * e.current / (3600.0 * self.params.capacity_ah);
-        (dsoe, dsoc, e)
+        (dsoe, dsoc)
     }
 
     /// End of an internal step of length `h`: saturate SOE and SOC to [0, 1], then the

@@ -1,0 +1,277 @@
+//! Electrical power of the propulsion, from helicopter momentum theory (SPEC "Power
+//! consumption", the model of the paper's reference [7]).
+//!
+//! For delivered thrust `T > 0`, air density `rho`, vehicle velocity `v` in still air and unit
+//! thrust axis `n` (body up, `-R e3` in NED):
+//! - `A = rotor.count * pi * rotor.radius^2`, `v_h = sqrt(T / (2 rho A))`;
+//! - `V_perp = v . n` (climb along the thrust axis positive), `V_par = |v - V_perp n|`;
+//! - induced velocity `v_i`: the root of `v_i = v_h^2 / sqrt(V_par^2 + (V_perp + v_i)^2)` in
+//!   the normal working state. Written for the total axial flow `u = v_i + V_perp`:
+//!   `F(u) = (u - V_perp) sqrt(V_par^2 + u^2) - v_h^2 = 0` on `u >= max(0, V_perp)`, where F
+//!   is increasing and convex. Newton from `u_0 = max(0, V_perp) + v_h` (where `F >= 0`)
+//!   therefore decreases monotonically to the root; stop when the step is below
+//!   `1e-12 (1 + |u|)` or after 50 iterations (3-6 in practice). If `V_perp < 0` and
+//!   `-V_perp V_par >= v_h^2` (fast descent, windmill-brake region, no normal-state root) the
+//!   flow is taken as `u = 0` (`v_i = -V_perp`): induced power 0, continuous at the boundary;
+//! - induced power `P_i = T u / figure_of_merit` (includes the climb power `T V_perp`);
+//! - profile power `P_0 = profile_fraction * T v_h * (1 + 4.65 mu^2)`,
+//!   `mu = V_par / rotor.tip_speed` (advance ratio);
+//! - parasite power `P_par = 0.5 rho drag_area |v|^3`;
+//! - `P = (P_i + P_0 + P_par) / efficiency + avionics`, and `P >= avionics`.
+//!
+//! With `T <= 0` (motors off or stopped) the propulsion draws nothing: `P = avionics`.
+
+use crate::math::{check_non_negative, check_positive, check_range, ParamError};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// Power-model parameters (FMI names on each field).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PowerParams {
+    /// `rotor.count`. Default 4 (quadrotor).
+    pub rotor_count: u32,
+    /// `rotor.radius`, m. Default 0.0635: 5-inch propellers, the usual size on a 4S
+    /// 1500 mAh, 0.8 kg quadrotor. (With 0.1 m rotors the same vehicle would hover on
+    /// ~90 W and fly ~15 min; the smaller disk gives the ~120 W / ~10 min of the SPEC.)
+    pub rotor_radius: f64,
+    /// `rotor.tip_speed`, m/s, for the advance ratio. Default 120: a 5-inch propeller at
+    /// about 18,000 rpm in hover.
+    pub tip_speed: f64,
+    /// `power.figure_of_merit`, in (0, 1]. Default 0.68 (small propellers: 0.6-0.7).
+    pub figure_of_merit: f64,
+    /// `power.efficiency`, in (0, 1]: motor x ESC efficiency. Default 0.85.
+    pub efficiency: f64,
+    /// `power.profile_fraction`, >= 0: profile power as a fraction of the ideal hover
+    /// power. Default 0.10.
+    pub profile_fraction: f64,
+    /// `power.drag_area`, m^2: C_D times frontal area. Default 0.01 (C_D ~ 1 on 0.01 m^2).
+    pub drag_area: f64,
+    /// `power.avionics`, W: flight controller, receiver, sensors. Default 5.
+    pub avionics: f64,
+}
+
+impl Default for PowerParams {
+    fn default() -> Self {
+        PowerParams {
+            rotor_count: 4,
+            rotor_radius: 0.0635,
+            tip_speed: 120.0,
+            figure_of_merit: 0.68,
+            efficiency: 0.85,
+            profile_fraction: 0.10,
+            drag_area: 0.01,
+            avionics: 5.0,
+        }
+    }
+}
+
+impl PowerParams {
+    /// Check every parameter; errors name it by its FMI name.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        if self.rotor_count < 1 {
+            return Err(ParamError::new(
+                "rotor.count",
+                format!("must be >= 1, got {}", self.rotor_count),
+            ));
+        }
+        check_positive("rotor.radius", self.rotor_radius)?;
+        check_positive("rotor.tip_speed", self.tip_speed)?;
+        check_positive("power.figure_of_merit", self.figure_of_merit)?;
+        check_range("power.figure_of_merit", self.figure_of_merit, 0.0, 1.0)?;
+        check_positive("power.efficiency", self.efficiency)?;
+        check_range("power.efficiency", self.efficiency, 0.0, 1.0)?;
+        check_non_negative("power.profile_fraction", self.profile_fraction)?;
+        check_non_negative("power.drag_area", self.drag_area)?;
+        check_non_negative("power.avionics", self.avionics)?;
+        Ok(())
+    }
+
+    /// Total rotor disk area A, m^2.
+    pub fn disk_area(&self) -> f64 {
+        self.rotor_count as f64 * std::f64::consts::PI * self.rotor_radius * self.rotor_radius
+    }
+}
+
+/// The terms of the power model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PowerBreakdown {
+    /// Hover induced velocity v_h, m/s.
+    pub v_h: f64,
+    /// Induced velocity v_i, m/s.
+    pub v_i: f64,
+    /// P_i, W (shaft).
+    pub induced: f64,
+    /// P_0, W (shaft).
+    pub profile: f64,
+    /// P_par, W (shaft).
+    pub parasite: f64,
+    /// Electrical total P, W.
+    pub total: f64,
+}
+
+/// Induced velocity v_i for hover induced velocity `v_h >= 0`, in-plane speed `v_par >= 0`
+/// and axial speed `v_perp` (climb positive). See the module docs for the method.
+pub fn induced_velocity(v_h: f64, v_par: f64, v_perp: f64) -> f64 {
+    if !(v_h > 0.0) {
+        return 0.0;
+    }
+    let a2 = v_par * v_par;
+    let b = v_perp;
+    let vh2 = v_h * v_h;
+    if b < 0.0 && -b * v_par >= vh2 {
+        return -b; // u = 0: windmill-brake region
+    }
+    let mut u = b.max(0.0) + v_h;
+    for _ in 0..50 {
+        let s = (a2 + u * u).sqrt();
+        let f = (u - b) * s - vh2;
+        let df = s + (u - b) * u / s;
+        let du = f / df;
+        u -= du;
+        if du.abs() <= 1e-12 * (1.0 + u.abs()) {
+            break;
+        }
+    }
+    (u.max(b.max(0.0)) - b).max(0.0)
+}
+
+/// Electrical power for delivered thrust `thrust` (N), density `rho`, NED velocity `vel` and
+/// unit thrust axis `axis_up` (NED).
+pub fn power(
+    p: &PowerParams,
+    thrust: f64,
+    rho: f64,
+    vel: &Vector3<f64>,
+    axis_up: &Vector3<f64>,
+) -> PowerBreakdown {
+    if !(thrust > 0.0) {
+        return PowerBreakdown {
+            v_h: 0.0,
+            v_i: 0.0,
+            induced: 0.0,
+            profile: 0.0,
+            parasite: 0.0,
+            total: p.avionics,
+        };
+    }
+    let v_h = (thrust / (2.0 * rho * p.disk_area())).sqrt();
+    let v_perp = vel.dot(axis_up);
+    let v_par = (vel - axis_up * v_perp).norm();
+    let v_i = induced_velocity(v_h, v_par, v_perp);
+    let induced = (thrust * (v_i + v_perp) / p.figure_of_merit).max(0.0);
+    let mu = v_par / p.tip_speed;
+    let profile = p.profile_fraction * thrust * v_h * (1.0 + 4.65 * mu * mu);
+    let speed = vel.norm();
+    let parasite = 0.5 * rho * p.drag_area * speed * speed * speed;
+    let total = ((induced + profile + parasite) / p.efficiency + p.avionics).max(p.avionics);
+    PowerBreakdown {
+        v_h,
+        v_i,
+        induced,
+        profile,
+        parasite,
+        total,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn residual(v_h: f64, v_par: f64, v_perp: f64, v_i: f64) -> f64 {
+        v_i - v_h * v_h / (v_par * v_par + (v_perp + v_i).powi(2)).sqrt()
+    }
+
+    #[test]
+    fn hover_power_by_hand() {
+        // Defaults, T = m g = 0.8 * 9.81 = 7.848 N, rho = 1.225, still air:
+        // A = 4 pi 0.0635^2 = 0.0506707 m^2; v_h = sqrt(7.848 / (2 * 1.225 * 0.0506707))
+        //   = sqrt(63.21725) = 7.950928 m/s; ideal power T v_h = 62.39888 W;
+        // P_i = 62.39888 / 0.68 = 91.76306 W; P_0 = 0.10 * 62.39888 = 6.23989 W; P_par = 0;
+        // P = (91.76306 + 6.23989) / 0.85 + 5 = 115.29758 + 5 = 120.29758 W.
+        let p = PowerParams::default();
+        let b = power(
+            &p,
+            7.848,
+            1.225,
+            &Vector3::zeros(),
+            &Vector3::new(0.0, 0.0, -1.0),
+        );
+        assert!((p.disk_area() - 0.0506707).abs() < 1e-7);
+        assert!((b.v_h - 7.950928).abs() < 1e-6, "{}", b.v_h);
+        assert_eq!(b.v_i, b.v_h);
+        assert!((b.induced - 91.76306).abs() < 1e-5, "{}", b.induced);
+        assert!((b.profile - 6.23989).abs() < 1e-5, "{}", b.profile);
+        assert!((b.total - 120.29758).abs() < 1e-5, "{}", b.total);
+    }
+
+    #[test]
+    fn induced_velocity_closed_forms_and_residuals() {
+        let vh: f64 = 8.0;
+        // Axial climb / slow descent: v_i = -V/2 + sqrt(V^2/4 + v_h^2).
+        for &v in &[0.0f64, 1.0, 5.0, 30.0, -1.0, -5.0, -8.0] {
+            let exact = -v / 2.0 + (v * v / 4.0 + vh * vh).sqrt();
+            let vi = induced_velocity(vh, 0.0, v);
+            assert!((vi - exact).abs() < 1e-10 * vh, "V {v}: {vi} vs {exact}");
+        }
+        // Forward flight at every speed, climbing and descending: converged root.
+        for &vpar in &[0.1, 1.0, 10.0, 100.0, 1e4] {
+            for &vperp in &[-10.0, -2.0, -0.5, 0.0, 0.5, 2.0, 10.0, 1e3] {
+                let vi = induced_velocity(vh, vpar, vperp);
+                assert!(vi.is_finite() && vi >= 0.0);
+                if !(vperp < 0.0 && -vperp * vpar >= vh * vh) {
+                    assert!(
+                        residual(vh, vpar, vperp, vi).abs() < 1e-9 * vh,
+                        "{vpar} {vperp}"
+                    );
+                    assert!(vi + vperp >= 0.0);
+                } else {
+                    assert_eq!(vi, -vperp);
+                }
+            }
+        }
+        // High speed: v_i -> v_h^2 / V.
+        let vi = induced_velocity(vh, 1e4, 0.0);
+        assert!((vi - vh * vh / 1e4).abs() < 1e-9);
+        assert_eq!(induced_velocity(0.0, 3.0, -2.0), 0.0);
+    }
+
+    #[test]
+    fn power_is_finite_and_floored_everywhere() {
+        let p = PowerParams::default();
+        let up = Vector3::new(0.0, 0.0, -1.0);
+        for &t in &[0.0, -1.0, 1e-12, 1.0, 7.848, 20.0, 1e6] {
+            for v in [
+                Vector3::zeros(),
+                Vector3::new(0.0, 0.0, 20.0),
+                Vector3::new(0.0, 0.0, -20.0),
+                Vector3::new(1e3, -1e3, 1e3),
+                Vector3::new(0.3, 0.0, 0.5),
+            ] {
+                let b = power(&p, t, 1.225, &v, &up);
+                assert!(b.total.is_finite() && b.total >= p.avionics, "{t} {v:?}");
+            }
+        }
+        let off = power(&p, 0.0, 1.225, &Vector3::new(5.0, 0.0, 0.0), &up);
+        assert_eq!(off.total, p.avionics);
+        // Climbing costs more than hovering; forward flight at moderate speed costs less
+        // induced power (translational lift); descending costs less.
+        let hov = power(&p, 7.848, 1.225, &Vector3::zeros(), &up).total;
+        let climb = power(&p, 7.848, 1.225, &Vector3::new(0.0, 0.0, -2.0), &up).total;
+        let desc = power(&p, 7.848, 1.225, &Vector3::new(0.0, 0.0, 1.0), &up).total;
+        let fwd = power(&p, 7.848, 1.225, &Vector3::new(5.0, 0.0, 0.0), &up);
+        assert!(climb > hov && desc < hov);
+        assert!(fwd.induced < power(&p, 7.848, 1.225, &Vector3::zeros(), &up).induced);
+        // Axial climb at V = 2 m/s: u = V/2 + sqrt(V^2/4 + v_h^2), profile unchanged
+        // (mu = 0), so the extra power is T (u - v_h) / (FM eff) plus the parasite power
+        // 0.5 rho S V^3 / eff.
+        let vh = (7.848f64 / (2.0 * 1.225 * p.disk_area())).sqrt();
+        let u = 1.0 + (1.0 + vh * vh).sqrt();
+        let extra = 7.848 * (u - vh) / (0.68 * 0.85) + 0.5 * 1.225 * 0.01 * 8.0 / 0.85;
+        assert!(
+            (climb - hov - extra).abs() < 1e-9,
+            "{} vs {extra}",
+            climb - hov
+        );
+    }
+}
