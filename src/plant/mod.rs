@@ -12,3 +12,6 @@ pub use ground::CrashCause;
 pub use params::{BatterySource, PlantParams, ThrustModelKind};
 pub use power::PowerParams;
 pub use quad::{Algebraic, Plant, PlantError, PlantEvent, PlantInputs, PlantOutputs};
+
+#[cfg(test)]
+mod tests;

@@ -94,7 +94,7 @@ pub struct PlantParams {
     pub thrust_k_u: f64,
     /// `thrust.u_full`, V, >= 0: U_L_full of the voltage law; 0 (default) computes it as the
     /// loaded voltage of a full internal battery (`battery.*` parameters) at the hover power
-    /// at h = 0 (16.509 V at the defaults). Set it when an external battery is used.
+    /// at h = 0 (16.508 V at the defaults). Set it when an external battery is used.
     pub thrust_u_full: f64,
     /// `thrust.loss_table`: (SOE, loss) points of the SOE spline. Default
     /// [`DEFAULT_SOE_LOSS_TABLE`].
