@@ -422,8 +422,8 @@
     </ScalarVariable>
     <!-- 78 -->
     <ScalarVariable name="T_land" valueReference="78" causality="parameter" variability="fixed"
-      description="Time to descend from the cruise altitude, eq. (44); 0: |z_traj| / landing.v_M">
-      <Real unit="s" min="0" start="0.0"/>
+      description="Time to descend from the cruise altitude to the ground, eq. (44)">
+      <Real unit="s" min="0" start="10.0"/>
     </ScalarVariable>
     <!-- 79 -->
     <ScalarVariable name="calibration_file" valueReference="79" causality="parameter" variability="fixed"
@@ -433,7 +433,7 @@
     <!-- 80 -->
     <ScalarVariable name="landing.v_M" valueReference="80" causality="parameter" variability="fixed"
       description="Velocity saturation v_M in landing (q = 3)">
-      <Real unit="m/s" min="0" start="0.5"/>
+      <Real unit="m/s" min="0" start="0.8"/>
     </ScalarVariable>
     <!-- 81 -->
     <ScalarVariable name="landing.K_eps" valueReference="81" causality="parameter" variability="fixed"
@@ -544,6 +544,21 @@
     <ScalarVariable name="ki.limit" valueReference="102" causality="parameter" variability="fixed"
       description="Anti-windup bound of the PID integral force, per axis">
       <Real unit="N" min="0" start="5.0"/>
+    </ScalarVariable>
+    <!-- 103 -->
+    <ScalarVariable name="resume_radius" valueReference="103" causality="parameter" variability="fixed"
+      description="Resuming from the landing modes enters tracking within this distance of p_r(t_gen), the approach beyond; the text's intermediate value (R_m + R_t)/2 by default">
+      <Real unit="m" min="0" start="0.1"/>
+    </ScalarVariable>
+    <!-- 104 -->
+    <ScalarVariable name="voltage_filter_tau" valueReference="104" causality="parameter" variability="fixed"
+      description="Voltage policy: time constant of the filter on the loaded voltage (0: none)">
+      <Real unit="s" min="0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 105 -->
+    <ScalarVariable name="charge_timeout" valueReference="105" causality="parameter" variability="fixed"
+      description="Disarmed on the pad this long without charge_complete ends the mission (status emergency); 0: wait forever">
+      <Real unit="s" min="0" start="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -401,8 +401,8 @@
     </ScalarVariable>
     <!-- 73 -->
     <ScalarVariable name="max_touchdown_speed" valueReference="73" causality="parameter" variability="fixed"
-      description="Touchdown speed above which the vehicle crashes">
-      <Real unit="m/s" min="0" start="1.0"/>
+      description="Touchdown speed above which the vehicle crashes (a disarm at 5 cm drops it at about 1 m/s)">
+      <Real unit="m/s" min="0" start="1.5"/>
     </ScalarVariable>
     <!-- 74 -->
     <ScalarVariable name="thrust.u_full" valueReference="74" causality="parameter" variability="fixed"

@@ -1,7 +1,32 @@
-//! `QuadController.fmu` (under construction).
+//! `QuadController.fmu`: once per communication step, the mission manager (section 5:
+//! automaton, generalized time, setpoint generator), the position controller (section 3:
+//! PD, PID, MRAC, CMRAC or PMRAC) and the attitude loop that turns the desired thrust vector
+//! into body-rate commands.
+//!
+//! The control update uses the inputs at the start of the step and its outputs hold over
+//! the step (sample and hold), so no output depends directly on an input set after the
+//! step: the description's `dependencies=""` is the truth, and Jacobi masters work.
+//!
+//! Before the first real measurement (an all-zero attitude quaternion, which fmpy's SSP
+//! master hands over at t = 0) the controller commands motors off and logs it once.
 
+use super::err;
+use super::quad_plant::resource_path;
+use crate::control::attitude::{desired_attitude, desired_rate_feedforward, AttitudeController};
+use crate::control::position::{AdaptiveParams, PositionController, PositionGains};
+use crate::control::ControllerKind;
+use crate::mission::automaton::Mode;
+use crate::mission::manager::{MissionInputs, MissionManager};
+use crate::mission::params::{MissionParams, ModeGainTable, ModeGains, ReturnPolicy};
+use crate::mission::threshold::Calibration;
+use crate::mission::trajectory::Trajectory;
 use crate::model::{Environment, Log, Model, ModelError, VariableAccess};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// The calibration shipped in the FMU's resources (written by `fmu_build`).
+pub const CALIBRATION_RESOURCE: &str = "calibration.json";
 
 /// The variables of `modelDescription/QuadController.xml`, one field each (QuadController).
 ///
@@ -113,14 +138,186 @@ pub struct ControllerVars {
     pub return_policy: i32,
     pub voltage_return: f64,
     pub voltage_critical: f64,
+    pub att_k_yaw: f64,
+    pub ki_limit: f64,
+    pub resume_radius: f64,
+    pub voltage_filter_tau: f64,
+    pub charge_timeout: f64,
 }
 
 include!(concat!(env!("OUT_DIR"), "/QuadController_variables.rs"));
+
+/// What initialization builds from the parameters.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Loop {
+    mission: MissionManager,
+    position: PositionController,
+    attitude: AttitudeController,
+    /// Desired attitude of the previous step, for the rate feed-forward.
+    q_d_prev: Option<UnitQuaternion<f64>>,
+    was_armed: bool,
+}
 
 /// The QuadController FMU model.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct QuadController {
     vars: ControllerVars,
+    resource_dir: Option<PathBuf>,
+    inner: Option<Loop>,
+    /// "No measurement yet" was logged.
+    waiting_logged: bool,
+}
+
+impl QuadController {
+    fn mission_params(&self) -> Result<MissionParams, ModelError> {
+        let v = &self.vars;
+        let nominal = ModeGains::uniform(v.v_M, v.K_eps);
+        let landing = ModeGains::uniform(v.landing_v_M, v.landing_K_eps);
+        let return_policy = ReturnPolicy::from_code(v.return_policy).ok_or_else(|| {
+            ModelError(format!(
+                "return_policy must be 0 (thrust_loss) or 1 (voltage), got {}",
+                v.return_policy
+            ))
+        })?;
+        Ok(MissionParams {
+            dt_m_max: v.dT_M_max,
+            delta_m: v.delta_M,
+            dt_crit: v.dT_crit,
+            delta_crit: v.delta_crit,
+            v_traj: v.v_traj,
+            z_traj: v.z_traj,
+            r_m: v.r_m,
+            r_t: v.r_t,
+            h_a: v.h_a,
+            tracking_r_m: v.R_m,
+            tracking_r_t: v.R_t,
+            resume_radius: v.resume_radius,
+            eps_z: v.eps_z,
+            gains: ModeGainTable {
+                take_off: ModeGains::uniform(v.takeoff_v_M, v.takeoff_K_eps),
+                approach: nominal,
+                tracking: nominal,
+                landing_approach: nominal,
+                landing,
+                disarm: landing,
+            },
+            pad_x: v.pad_x,
+            pad_y: v.pad_y,
+            k_safety: v.K_safety,
+            t_land: v.T_land,
+            mission_enabled: v.mission_enabled,
+            t_gen_end: v.t_gen_end,
+            return_policy,
+            voltage_return: v.voltage_return,
+            voltage_critical: v.voltage_critical,
+            voltage_filter_tau: v.voltage_filter_tau,
+            charge_timeout: v.charge_timeout,
+        })
+    }
+
+    fn trajectory(&self) -> Result<Trajectory, ModelError> {
+        let v = &self.vars;
+        match v.trajectory {
+            0 => Trajectory::circle(
+                v.circle_center_x,
+                v.circle_center_y,
+                v.circle_radius,
+                v.v_traj,
+                v.z_traj,
+            ),
+            1 => Trajectory::lawnmower(
+                v.lawn_x0,
+                v.lawn_y0,
+                v.lawn_x1,
+                v.lawn_y1,
+                v.lawn_spacing,
+                v.v_traj,
+                v.z_traj,
+            ),
+            2 => {
+                let path = resource_path(
+                    "mission_file",
+                    &v.mission_file,
+                    self.resource_dir.as_deref(),
+                )?;
+                Trajectory::waypoints_from_file(&path, v.v_traj)
+            }
+            3 => Trajectory::hover(v.pad_x, v.pad_y, v.z_traj),
+            other => {
+                return Err(ModelError(format!(
+                    "trajectory must be 0 (circle), 1 (lawnmower), 2 (waypoints) or 3 (hover), \
+                     got {other}"
+                )))
+            }
+        }
+        .map_err(err)
+    }
+
+    /// The endurance-test calibration: `calibration_file`, else the shipped resource;
+    /// `None` (dT_M = dT_M_max) when neither exists, which is logged.
+    fn calibration(&self, log: &mut Log) -> Result<Option<Calibration>, ModelError> {
+        let v = &self.vars;
+        let mut cal = if !v.calibration_file.is_empty() {
+            let path = resource_path(
+                "calibration_file",
+                &v.calibration_file,
+                self.resource_dir.as_deref(),
+            )?;
+            Some(Calibration::from_json_file(&path).map_err(err)?)
+        } else {
+            match &self.resource_dir {
+                Some(d) if d.join(CALIBRATION_RESOURCE).is_file() => {
+                    Some(Calibration::from_json_file(d.join(CALIBRATION_RESOURCE)).map_err(err)?)
+                }
+                _ => {
+                    if v.mission_enabled && v.return_policy == 0 {
+                        log.warning(format!(
+                            "no endurance-test calibration ({CALIBRATION_RESOURCE} not in the \
+                             resources and calibration_file empty): the return threshold is \
+                             the constant dT_M_max = {}",
+                            v.dT_M_max
+                        ));
+                    }
+                    None
+                }
+            }
+        };
+        if let Some(c) = cal.as_mut() {
+            if v.T_batt > 0.0 {
+                c.t_batt = v.T_batt;
+            }
+        }
+        Ok(cal)
+    }
+
+    fn position_controller(&self) -> Result<PositionController, ModelError> {
+        let v = &self.vars;
+        let kind = ControllerKind::from_code(v.controller).map_err(err)?;
+        let mut gains = PositionGains::from_axes(v.kp_xy, v.kp_z, v.kv_xy, v.kv_z, v.ki_xy, v.ki_z);
+        gains.integral_limit = v.ki_limit;
+        let adaptive = AdaptiveParams {
+            gamma_theta: v.gamma_theta,
+            theta_min: v.theta_min,
+            theta_max: v.theta_max,
+            theta_init: v.theta_init,
+            cmrac_l: Vector6::repeat(v.cmrac_l),
+            pmrac_k_pr: Vector6::repeat(v.pmrac_k_pr),
+            ..AdaptiveParams::for_vehicle(v.mass, v.g)
+        };
+        PositionController::new(kind, v.mass, v.g, gains, adaptive).map_err(err)
+    }
+
+    /// Motors off, nothing commanded.
+    fn idle_outputs(&mut self) {
+        let v = &mut self.vars;
+        v.thrust_cmd = 0.0;
+        (v.omega_cmd_x, v.omega_cmd_y, v.omega_cmd_z) = (0.0, 0.0, 0.0);
+        v.armed = false;
+    }
+}
+
+fn quat(v: &ControllerVars) -> Quaternion<f64> {
+    Quaternion::new(v.att_w, v.att_x, v.att_y, v.att_z)
 }
 
 impl Model for QuadController {
@@ -129,21 +326,147 @@ impl Model for QuadController {
     const GUID: &'static str = GUID;
     const LOG_CATEGORIES: &'static [&'static str] = &LOG_CATEGORIES;
 
-    fn new(_env: &Environment) -> Self {
-        QuadController {
+    fn new(env: &Environment) -> Self {
+        let mut c = QuadController {
             vars: ControllerVars::start(),
-        }
+            resource_dir: env.resource_dir.clone(),
+            inner: None,
+            waiting_logged: false,
+        };
+        c.vars.att_sp_w = 1.0;
+        c
     }
+
     fn vars(&self) -> &ControllerVars {
         &self.vars
     }
+
     fn vars_mut(&mut self) -> &mut ControllerVars {
         &mut self.vars
     }
-    fn initialize(&mut self, _t: f64, _log: &mut Log) -> Result<(), ModelError> {
-        Err(ModelError::new("QuadController is under construction"))
+
+    fn initialize(&mut self, _start_time: f64, log: &mut Log) -> Result<(), ModelError> {
+        let params = self.mission_params()?;
+        let trajectory = self.trajectory()?;
+        let calibration = self.calibration(log)?;
+        let mission = MissionManager::new(params, trajectory, calibration.as_ref()).map_err(err)?;
+        let position = self.position_controller()?;
+        let v = &self.vars;
+        let attitude = AttitudeController::with_gains(
+            Vector3::new(v.att_k, v.att_k, v.att_k_yaw),
+            v.omega_max,
+        )
+        .map_err(err)?;
+        let p = Vector3::new(v.pos_x, v.pos_y, v.pos_z);
+        self.vars.dT_M = mission.dt_m_at(&p);
+        self.vars.mode = mission.automaton().mode().code();
+        self.vars.att_sp_w = 1.0;
+        self.inner = Some(Loop {
+            mission,
+            position,
+            attitude,
+            q_d_prev: None,
+            was_armed: false,
+        });
+        self.idle_outputs();
+        Ok(())
     }
-    fn do_step(&mut self, _t: f64, _h: f64, _log: &mut Log) -> Result<(), ModelError> {
-        Err(ModelError::new("QuadController is under construction"))
+
+    fn do_step(&mut self, t: f64, h: f64, log: &mut Log) -> Result<(), ModelError> {
+        let v = &self.vars;
+        let q = quat(v);
+        if !(q.norm() > 1e-6) {
+            if !self.waiting_logged {
+                log.warning(format!(
+                    "t = {t:.3} s: the attitude input is an all-zero quaternion: no \
+                     measurement yet, motors off"
+                ));
+                self.waiting_logged = true;
+            }
+            self.idle_outputs();
+            return Ok(());
+        }
+        let p = Vector3::new(v.pos_x, v.pos_y, v.pos_z);
+        let vel = Vector3::new(v.vel_x, v.vel_y, v.vel_z);
+        let (on_ground, yaw) = (v.on_ground, v.yaw_sp);
+        let l = self
+            .inner
+            .as_mut()
+            .ok_or_else(|| ModelError::new("not initialized"))?;
+        let mi = MissionInputs {
+            p,
+            v: vel,
+            thrust_loss_est: l.position.thrust_loss_est(),
+            on_ground,
+            charge_complete: v.charge_complete,
+            voltage: v.battery_voltage,
+        };
+        let mo = l.mission.step(&mi, h);
+        let a = &mo.automaton;
+        for tr in &a.transitions {
+            log.event(format!(
+                "t = {t:.3} s: mode {} -> {} ({:?}), t_gen = {:.2} s, thrust_loss_est = {:.3}, \
+                 dT_M = {:.3}{}",
+                tr.from.code(),
+                tr.to.code(),
+                tr.reason,
+                tr.t_gen,
+                mi.thrust_loss_est,
+                mo.dt_m,
+                if tr.emergency {
+                    ", emergency landing"
+                } else {
+                    ""
+                }
+            ));
+        }
+        if a.reset_estimate {
+            l.position.reset_estimate();
+            log.event(format!("t = {t:.3} s: battery recharged, estimate reset"));
+        }
+        let armed = a.armed;
+        if armed && !l.was_armed {
+            l.position.reset_states(&p, &vel);
+            l.q_d_prev = None;
+        }
+        l.was_armed = armed;
+        let sp = mo.setpoint;
+        let (thrust, omega, q_d) = if armed {
+            let adapt = !a.freeze_adaptation && !on_ground;
+            let po = l.position.update(&p, &vel, &sp.p, &sp.v, &sp.a, h, adapt);
+            let q_d = desired_attitude(&po.thrust_dir, yaw);
+            let ff = match &l.q_d_prev {
+                Some(prev) => desired_rate_feedforward(prev, &q_d, h),
+                None => Vector3::zeros(),
+            };
+            let rc = l.attitude.rate_command(&q, q_d.quaternion(), &ff);
+            l.q_d_prev = Some(q_d);
+            (po.thrust, rc.omega, q_d)
+        } else {
+            (0.0, Vector3::zeros(), UnitQuaternion::identity())
+        };
+        let (theta, est) = (l.position.theta_hat(), l.position.thrust_loss_est());
+        let v = &mut self.vars;
+        v.thrust_cmd = thrust;
+        (v.omega_cmd_x, v.omega_cmd_y, v.omega_cmd_z) = (omega.x, omega.y, omega.z);
+        v.armed = armed;
+        let qd = q_d.quaternion();
+        (v.att_sp_w, v.att_sp_x, v.att_sp_y, v.att_sp_z) = (qd.w, qd.i, qd.j, qd.k);
+        v.mode = a.mode.code();
+        v.emergency = a.emergency;
+        v.t_gen = l.mission.automaton().t_gen();
+        v.theta_hat = theta;
+        v.thrust_loss_est = est;
+        v.dT_M = mo.dt_m;
+        (v.sp_pos_x, v.sp_pos_y, v.sp_pos_z) = (sp.p.x, sp.p.y, sp.p.z);
+        (v.sp_vel_x, v.sp_vel_y, v.sp_vel_z) = (sp.v.x, sp.v.y, sp.v.z);
+        (v.sp_acc_x, v.sp_acc_y, v.sp_acc_z) = (sp.a.x, sp.a.y, sp.a.z);
+        let r = mo.reference.p;
+        (v.ref_pos_x, v.ref_pos_y, v.ref_pos_z) = (r.x, r.y, r.z);
+        v.tracking_error = mo.tracking_error;
+        v.mission_status = a.mission_status.code();
+        v.return_count = i32::try_from(a.return_count).unwrap_or(i32::MAX);
+        let _ = Mode::Disarm;
+        Ok(())
     }
 }

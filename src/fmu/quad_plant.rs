@@ -6,10 +6,10 @@
 //! touchdown, crash, recharge), each once when it begins.
 
 use super::err;
+use crate::model::{Environment, Log, Model, ModelError, VariableAccess};
 use crate::plant::params::{BatterySource, PlantParams, ThrustModelKind};
 use crate::plant::power::PowerParams;
 use crate::plant::quad::{Plant, PlantEvent, PlantInputs};
-use crate::model::{Environment, Log, Model, ModelError, VariableAccess};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -116,8 +116,12 @@ pub struct QuadPlant {
 
 /// Reads a thrust-loss table: CSV rows `soe,loss`, `#` comments and a header allowed.
 pub fn read_loss_table(path: &Path) -> Result<Vec<(f64, f64)>, ModelError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| ModelError(format!("thrust.loss_table: cannot read {}: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        ModelError(format!(
+            "thrust.loss_table: cannot read {}: {e}",
+            path.display()
+        ))
+    })?;
     let mut rows = Vec::new();
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
@@ -283,13 +287,19 @@ impl Model for QuadPlant {
 
     fn parameters_changed(&mut self, _log: &mut Log) -> Result<(), ModelError> {
         let df = self.vars.battery_discharge_factor;
-        let plant = self.plant.as_mut().ok_or_else(|| ModelError::new("not initialized"))?;
+        let plant = self
+            .plant
+            .as_mut()
+            .ok_or_else(|| ModelError::new("not initialized"))?;
         plant.set_discharge_factor(df).map_err(err)
     }
 
     fn do_step(&mut self, t: f64, h: f64, log: &mut Log) -> Result<(), ModelError> {
         let inputs = self.inputs();
-        let plant = self.plant.as_mut().ok_or_else(|| ModelError::new("not initialized"))?;
+        let plant = self
+            .plant
+            .as_mut()
+            .ok_or_else(|| ModelError::new("not initialized"))?;
         self.events.clear();
         let r = plant.step(&inputs, h, &mut self.events);
         for e in &self.events {

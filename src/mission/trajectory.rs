@@ -437,7 +437,9 @@ impl Trajectory {
                 format!("the hover point must be finite, got ({x}, {y})"),
             ));
         }
-        Ok(Trajectory::Hover { p: V3::new(x, y, z) })
+        Ok(Trajectory::Hover {
+            p: V3::new(x, y, z),
+        })
     }
 
     /// A circle of `radius` around `(center_x, center_y)` at NED height `z`, flown at `speed`.

@@ -138,7 +138,7 @@ impl Default for PlantParams {
             pad_y: 0.0,
             pad_radius: 0.3,
             charge_time: 10.0,
-            max_touchdown_speed: 1.0,
+            max_touchdown_speed: 1.5,
         }
     }
 }

@@ -720,3 +720,43 @@ impl Plant {
         }
     }
 }
+
+impl Plant {
+    /// Changes `battery.discharge_factor` (tunable) mid-run.
+    pub fn set_discharge_factor(&mut self, df: f64) -> Result<(), PlantError> {
+        self.battery
+            .set_discharge_factor(df)
+            .map_err(PlantError::Param)?;
+        self.params.battery.discharge_factor = df;
+        Ok(())
+    }
+
+    /// Checks of a state restored from bytes: finite, normalized attitude, battery states
+    /// in [0, 1].
+    pub fn validate_state(&self) -> Result<(), String> {
+        let finite = self
+            .pos
+            .iter()
+            .chain(self.vel.iter())
+            .chain(self.omega.iter())
+            .all(|x| x.is_finite())
+            && self.att.iter().all(|x| x.is_finite())
+            && self.time.is_finite();
+        if !finite {
+            return Err("the plant state holds a non-finite number".into());
+        }
+        let n = self.att.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if (n - 1.0).abs() > 1e-6 {
+            return Err(format!("the attitude quaternion has norm {n}, not 1"));
+        }
+        for (name, x) in [("SOE", self.battery.soe), ("SOC", self.battery.soc)] {
+            if !(0.0..=1.0).contains(&x) {
+                return Err(format!("{name} = {x} is outside [0, 1]"));
+            }
+        }
+        if !(self.battery.r0.is_finite() && self.battery.r0 > 0.0) {
+            return Err(format!("R0 = {} is not a positive number", self.battery.r0));
+        }
+        Ok(())
+    }
+}
