@@ -1,4 +1,4 @@
-//! The Rint battery of the paper's section 2.2 (equivalent circuit of ref. [7], Fig. 1).
+//! The Rint battery of the paper's section 2.2 (equivalent circuit of ref. \[7\], Fig. 1).
 //!
 //! Equations (SI units; `E_crit = 3600 * battery.energy` J, `Q_c = battery.capacity` Ah):
 //! - eq. (7) with erratum 3: `U_oc = v_L + k_soe SOE + lambda_b exp(-gamma SOE)`, with

@@ -127,7 +127,7 @@ pub fn substep_count(h: f64, step_max: f64) -> Result<u64, StepError> {
         return Err(StepError::InvalidStepSize { h });
     }
     let steps = (h / step_max - 1e-9).ceil().max(1.0);
-    if !(steps <= MAX_INTERNAL_STEPS as f64) {
+    if steps.is_nan() || steps > MAX_INTERNAL_STEPS as f64 {
         return Err(StepError::TooManyInternalSteps { h, step_max, steps });
     }
     Ok(steps as u64)

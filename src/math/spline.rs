@@ -331,7 +331,7 @@ pub fn fit_three_pieces(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
             (lo.min(x), hi.max(x))
         });
-    if !(a.is_finite() && b.is_finite()) || !edge_fraction.is_finite() {
+    if !(a.is_finite() && b.is_finite() && edge_fraction.is_finite()) {
         return Err(SplineError::NonFinite);
     }
     if !(edge_fraction > 0.0 && edge_fraction < 0.5) {

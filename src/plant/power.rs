@@ -1,5 +1,5 @@
 //! Electrical power of the propulsion, from helicopter momentum theory (SPEC "Power
-//! consumption", the model of the paper's reference [7]).
+//! consumption", the model of the paper's reference \[7\]).
 //!
 //! For delivered thrust `T > 0`, air density `rho`, vehicle velocity `v` in still air and unit
 //! thrust axis `n` (body up, `-R e3` in NED):
@@ -112,7 +112,7 @@ pub struct PowerBreakdown {
 /// Induced velocity v_i for hover induced velocity `v_h >= 0`, in-plane speed `v_par >= 0`
 /// and axial speed `v_perp` (climb positive). See the module docs for the method.
 pub fn induced_velocity(v_h: f64, v_par: f64, v_perp: f64) -> f64 {
-    if !(v_h > 0.0) {
+    if v_h.is_nan() || v_h <= 0.0 {
         return 0.0;
     }
     let a2 = v_par * v_par;
@@ -144,7 +144,7 @@ pub fn power(
     vel: &Vector3<f64>,
     axis_up: &Vector3<f64>,
 ) -> PowerBreakdown {
-    if !(thrust > 0.0) {
+    if thrust.is_nan() || thrust <= 0.0 {
         return PowerBreakdown {
             v_h: 0.0,
             v_i: 0.0,

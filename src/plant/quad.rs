@@ -433,7 +433,12 @@ impl Plant {
         match self.params.battery_source {
             BatterySource::Internal => {
                 let soe = x[ISOE];
-                let (lam_c, p, e) = if self.loss_model.uses_voltage() && treq > 0.0 {
+                let (lam_c, p, e) = if !self.loss_model.uses_voltage() {
+                    // SOE spline: lambda from the state, no loop.
+                    let lam = 1.0 - self.loss_model.loss(soe, 0.0);
+                    let p = demand(lam);
+                    (lam, p, self.battery.electrical_at(soe, p))
+                } else if treq > 0.0 {
                     // Algebraic loop lambda -> P -> U_L -> lambda: fixed point from
                     // lambda = 1 (contraction factor ~0.03 at the defaults).
                     let mut lam = 1.0;
@@ -449,15 +454,10 @@ impl Plant {
                     let p = demand(lam);
                     (lam, p, self.battery.electrical_at(soe, p))
                 } else {
-                    let p0 = demand(0.0); // independent of lambda when treq = 0
-                    let e0 = self.battery.electrical_at(soe, p0);
-                    let lam = 1.0 - self.loss_model.loss(soe, e0.voltage);
-                    if treq > 0.0 {
-                        let p = demand(lam);
-                        (lam, p, self.battery.electrical_at(soe, p))
-                    } else {
-                        (lam, p0, e0)
-                    }
+                    // No thrust requested: P = avionics whatever lambda is.
+                    let p = demand(0.0);
+                    let e = self.battery.electrical_at(soe, p);
+                    (1.0 - self.loss_model.loss(soe, e.voltage), p, e)
                 };
                 let depleted = soe <= 0.0;
                 let beta = if e.limited {
@@ -486,7 +486,7 @@ impl Plant {
             }
             BatterySource::External => {
                 let u = ctx.ext_voltage;
-                let no_voltage = !(u > 0.0);
+                let no_voltage = u.is_nan() || u <= 0.0;
                 let soe = ctx.ext_soe.clamp(0.0, 1.0);
                 let lam_c = 1.0 - self.loss_model.loss(soe, u.max(0.0));
                 let p = demand(lam_c);
