@@ -63,7 +63,8 @@ pub struct RintParams {
     /// `battery.r0_sigma`, Ohm/sqrt(s). Default 1e-4: standard deviation 2.4 mOhm after
     /// 10 min, below the drift.
     pub r0_sigma: f64,
-    /// `battery.seed`: seed of the R0 noise. Default 1.
+    /// `battery.seed`: seed of the R0 noise (an FMI Integer; the glue maps it to u64).
+    /// Default 1.
     pub seed: u64,
     /// `battery.soe_init`, in [0, 1]. Default 1 (full). SOC starts at the same value (the
     /// paper treats SOE and SOC as equivalent, section 2.2).
@@ -287,6 +288,12 @@ impl RintBattery {
         h: f64,
         step_max: f64,
     ) -> Result<BatteryStepSummary, StepError> {
+        if !p_demand.is_finite() {
+            return Err(StepError::NonFiniteInput {
+                name: "power",
+                value: p_demand,
+            });
+        }
         let n = substep_count(h, step_max)?;
         let hs = h / n as f64;
         let was_depleted = self.soe <= 0.0;
@@ -385,6 +392,22 @@ mod tests {
         .unwrap();
         let s = b2.step(1e6, 1.0, 1e-3).unwrap();
         assert!(b2.soe == 0.0 && b2.soc == 0.0 && s.electrical.voltage == 0.0);
+        assert!(s.any_limited && !s.depleted_now);
+        // Non-finite power and bad steps are refused, state unchanged.
+        let before = b2.clone();
+        let e = b2.step(f64::NAN, 0.01, 1e-3).unwrap_err().to_string();
+        assert_eq!(e, "input power must be finite, got NaN");
+        assert!(b2.step(5.0, 0.0, 1e-3).is_err());
+        assert!(b2.step(5.0, 1e5, 1e-3).is_err());
+        assert_eq!(b2, before);
+        // Depletion is reported by the step that reaches SOE 0.
+        let mut b3 = RintBattery::new(RintParams {
+            soe_init: 1e-4,
+            ..RintParams::default()
+        })
+        .unwrap();
+        let s = b3.step(200.0, 0.1, 1e-3).unwrap();
+        assert!(s.depleted_now && b3.soe == 0.0);
     }
 
     #[test]

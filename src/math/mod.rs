@@ -98,6 +98,8 @@ pub enum StepError {
     InvalidStepSize { h: f64 },
     /// h / step_max needs more than [`MAX_INTERNAL_STEPS`] internal steps.
     TooManyInternalSteps { h: f64, step_max: f64, steps: f64 },
+    /// An input (named by its FMI name) is NaN or infinite.
+    NonFiniteInput { name: &'static str, value: f64 },
 }
 
 impl fmt::Display for StepError {
@@ -111,6 +113,9 @@ impl fmt::Display for StepError {
                 "communication step {h} s would need {steps:.3e} internal steps of at most \
                  step_max = {step_max} s, more than the limit of {MAX_INTERNAL_STEPS}"
             ),
+            StepError::NonFiniteInput { name, value } => {
+                write!(f, "input {name} must be finite, got {value}")
+            }
         }
     }
 }
