@@ -268,7 +268,7 @@
     <!-- 47 -->
     <ScalarVariable name="kp.xy" valueReference="47" causality="parameter" variability="fixed"
       description="Position gain K_p, north and east, eq. (17)">
-      <Real unit="N/m" min="0" start="6.0"/>
+      <Real unit="N/m" min="0" start="10.0"/>
     </ScalarVariable>
     <!-- 48 -->
     <ScalarVariable name="kp.z" valueReference="48" causality="parameter" variability="fixed"
@@ -278,7 +278,7 @@
     <!-- 49 -->
     <ScalarVariable name="kv.xy" valueReference="49" causality="parameter" variability="fixed"
       description="Velocity gain K_v, north and east, eq. (17)">
-      <Real unit="N.s/m" min="0" start="4.0"/>
+      <Real unit="N.s/m" min="0" start="6.0"/>
     </ScalarVariable>
     <!-- 50 -->
     <ScalarVariable name="kv.z" valueReference="50" causality="parameter" variability="fixed"

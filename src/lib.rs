@@ -18,6 +18,7 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 
 pub mod battery;
+pub mod calibration;
 pub mod control;
 pub mod cosim;
 pub mod fmi2;

@@ -3,7 +3,15 @@
 //! ```text
 //! cargo run --release -p fmu_build            # build and package into target/fmu
 //! cargo run --release -p fmu_build -- --out DIR
+//! cargo run --release -p fmu_build -- calibrate [--out FILE] [--plant NAME=VALUE]... [--controller NAME=VALUE]...
+//! cargo run --release -p fmu_build -- calibrate --record FILE [--out FILE]
 //! ```
+//!
+//! Packaging runs the endurance-test calibration of the mission manager (section 4 of the
+//! paper, [`quadfmu::calibration`]) against the default plant and ships it as the
+//! controller's `resources/calibration.json`. `calibrate` does the same for other plant
+//! (or controller) parameters, or fits a record `time,thrust_loss_est` (CSV) made
+//! elsewhere, for example by the Python runner against another plant FMU.
 //!
 //! Every description is checked by the rules of FMI 2.0 (`fmi_description`) and validated
 //! against the FMI 2.0 schema before it is packaged; a description that fails either is
@@ -14,6 +22,10 @@ mod package;
 mod xsd;
 
 use package::{FmuContent, Layout};
+use quadfmu::calibration::{calibrate_by_flight, EnduranceSetup};
+use quadfmu::cosim::Value;
+use quadfmu::fmu::quad_controller::CALIBRATION_RESOURCE;
+use quadfmu::mission::threshold::Calibration;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
@@ -49,18 +61,28 @@ fn build_library(project: &Path) -> Result<PathBuf, String> {
     }
 }
 
+const USAGE: &str = "usage:
+  fmu_build [--out DIR]
+      build the library and write QuadPlant.fmu, QuadController.fmu and RintBattery.fmu
+      to DIR (default target/fmu), with the default calibration in the controller
+  fmu_build calibrate [--out FILE] [--plant NAME=VALUE]... [--controller NAME=VALUE]...
+      fly the endurance test natively and write the calibration JSON (default
+      calibration.json); values are numbers, true/false, or text
+  fmu_build calibrate --record FILE [--out FILE]
+      fit a record 'time,thrust_loss_est' (CSV, header allowed) instead of flying";
+
 struct Args {
     out: PathBuf,
 }
 
-fn parse_args(project: &Path) -> Result<Args, String> {
+fn parse_args(project: &Path, args: &[String]) -> Result<Args, String> {
     let mut out = target_dir(project).join("fmu");
-    let mut it = std::env::args().skip(1);
+    let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "--out" => out = PathBuf::from(it.next().ok_or("--out needs a directory")?),
             "-h" | "--help" => {
-                println!("usage: fmu_build [--out DIR]\nBuilds the library and writes QuadPlant.fmu, QuadController.fmu and RintBattery.fmu to DIR (default target/fmu).");
+                println!("{USAGE}");
                 std::process::exit(0);
             }
             other => return Err(format!("unknown argument '{other}' (try --help)")),
@@ -69,9 +91,97 @@ fn parse_args(project: &Path) -> Result<Args, String> {
     Ok(Args { out })
 }
 
+/// A NAME=VALUE argument as a parameter value: integer, real, boolean or string.
+fn parse_assignment(s: &str) -> Result<(String, Value), String> {
+    let (k, v) = s
+        .split_once('=')
+        .ok_or_else(|| format!("'{s}' is not NAME=VALUE"))?;
+    let value = if let Ok(i) = v.parse::<i32>() {
+        Value::Integer(i)
+    } else if let Ok(x) = v.parse::<f64>() {
+        Value::Real(x)
+    } else if v == "true" || v == "false" {
+        Value::Boolean(v == "true")
+    } else {
+        Value::String(v.to_owned())
+    };
+    Ok((k.to_owned(), value))
+}
+
+/// Reads a `time,loss` CSV record.
+fn read_record(path: &Path) -> Result<(Vec<f64>, Vec<f64>), String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let (mut t, mut l) = (Vec::new(), Vec::new());
+    for (n, line) in text.lines().enumerate() {
+        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        match (
+            cells.first().and_then(|c| c.parse::<f64>().ok()),
+            cells.get(1).and_then(|c| c.parse::<f64>().ok()),
+        ) {
+            (Some(a), Some(b)) => {
+                t.push(a);
+                l.push(b);
+            }
+            _ if n == 0 => {}
+            _ => {
+                return Err(format!(
+                    "{} line {}: expected 'time,thrust_loss_est', got '{line}'",
+                    path.display(),
+                    n + 1
+                ))
+            }
+        }
+    }
+    Ok((t, l))
+}
+
+fn write_calibration(cal: &Calibration, out: &Path) -> Result<(), String> {
+    std::fs::write(out, cal.to_json_string()).map_err(|e| format!("{}: {e}", out.display()))
+}
+
+fn calibrate_command(args: &[String]) -> Result<(), String> {
+    let mut out = PathBuf::from("calibration.json");
+    let mut setup = EnduranceSetup::default();
+    let mut record = None;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut next = || it.next().ok_or_else(|| format!("{a} needs a value"));
+        match a.as_str() {
+            "--out" => out = PathBuf::from(next()?),
+            "--record" => record = Some(PathBuf::from(next()?)),
+            "--plant" => setup.plant.push(parse_assignment(next()?)?),
+            "--controller" => setup.controller.push(parse_assignment(next()?)?),
+            "-h" | "--help" => {
+                println!("{USAGE}");
+                return Ok(());
+            }
+            other => return Err(format!("unknown argument '{other}' (try --help)")),
+        }
+    }
+    let cal = match record {
+        Some(path) => {
+            let (t, l) = read_record(&path)?;
+            quadfmu::mission::threshold::calibrate(&t, &l)
+                .map_err(|e| format!("fitting {}: {e}", path.display()))?
+        }
+        None => {
+            let (cal, rec) = calibrate_by_flight(&setup)?;
+            println!("endurance flight: {}", rec.end);
+            cal
+        }
+    };
+    write_calibration(&cal, &out)?;
+    println!("T_batt = {:.1} s; wrote {}", cal.t_batt, out.display());
+    Ok(())
+}
+
 fn run() -> Result<(), String> {
+    let argv: Vec<String> = std::env::args().skip(1).collect();
+    if argv.first().map(String::as_str) == Some("calibrate") {
+        return calibrate_command(&argv[1..]);
+    }
     let project = project_dir();
-    let args = parse_args(&project)?;
+    let args = parse_args(&project, &argv)?;
     let schema = xsd::find_schema(&project)?;
     let library = build_library(&project)?;
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
@@ -80,6 +190,11 @@ fn run() -> Result<(), String> {
         library,
         out_dir: args.out.clone(),
     };
+    let (cal, rec) = calibrate_by_flight(&EnduranceSetup::default())?;
+    println!(
+        "calibration: endurance flight until {}; T_batt = {:.1} s",
+        rec.end, cal.t_batt
+    );
     let fmus = [
         FmuContent {
             model_identifier: "QuadPlant",
@@ -87,7 +202,10 @@ fn run() -> Result<(), String> {
         },
         FmuContent {
             model_identifier: "QuadController",
-            resources: vec![],
+            resources: vec![(
+                CALIBRATION_RESOURCE.to_owned(),
+                cal.to_json_string().into_bytes(),
+            )],
         },
         FmuContent {
             model_identifier: "RintBattery",
