@@ -155,7 +155,7 @@ mod tests {
             t_true
         );
         // dT_fun is monotone and passes near the record in its central part.
-        let mut last = 0.0;
+        let mut last = f64::NEG_INFINITY;
         for (t, l) in rec.times.iter().zip(&rec.losses) {
             let f = cal.curve.eval(*t);
             assert!(f >= last - 1e-12, "dT_fun decreases at t = {t}");
