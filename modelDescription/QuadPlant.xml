@@ -414,6 +414,11 @@
       description="Rotor tip speed, for the advance ratio of the profile power">
       <Real unit="m/s" min="1e-06" start="120.0"/>
     </ScalarVariable>
+    <!-- 76 -->
+    <ScalarVariable name="thrust.extra_loss" valueReference="76" causality="parameter" variability="tunable"
+      description="A thrust loss on top of the battery's, lambda = (1 - loss) (1 - extra_loss): a damaged propeller, or a sudden effectiveness drop for tests (tunable)">
+      <Real unit="1" min="0" max="0.99" start="0.0"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <!-- Outputs are computed in fmi2DoStep (and at initialization) only: none depends

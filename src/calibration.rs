@@ -96,7 +96,7 @@ pub fn endurance_flight(setup: &EnduranceSetup) -> Result<EnduranceRecord, Strin
         if !airborne && (z - z_traj).abs() < 0.1 {
             airborne = true;
         }
-        if k % every == 0 {
+        if k.is_multiple_of(every) {
             rec.times.push(m.time);
             rec.losses.push(m.real("controller", "thrust_loss_est")?);
             rec.true_losses.push(m.real("plant", "thrust_loss")?);

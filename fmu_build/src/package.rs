@@ -51,7 +51,10 @@ pub fn package(layout: &Layout, content: &FmuContent, schema: &Path) -> Result<P
     let so = std::fs::read(&layout.library)
         .map_err(|e| format!("cannot read the library {}: {e}", layout.library.display()))?;
     let fmu_path = layout.out_dir.join(format!("{id}.fmu"));
-    let file = File::create(&fmu_path).map_err(|e| format!("{}: {e}", fmu_path.display()))?;
+    // Written next to the target and renamed, so a master loading the FMU meanwhile never
+    // reads a half-written archive.
+    let part = layout.out_dir.join(format!("{id}.fmu.part"));
+    let file = File::create(&part).map_err(|e| format!("{}: {e}", part.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     // Fixed timestamps: the same sources give the same archive.
     let opts = SimpleFileOptions::default()
@@ -103,5 +106,6 @@ pub fn package(layout: &Layout, content: &FmuContent, schema: &Path) -> Result<P
         add(&mut zip, &format!("resources/{name}"), data)?;
     }
     zip.finish().map_err(zip_err)?;
+    std::fs::rename(&part, &fmu_path).map_err(|e| format!("{}: {e}", fmu_path.display()))?;
     Ok(fmu_path)
 }

@@ -375,7 +375,8 @@ impl Model for QuadController {
     fn do_step(&mut self, t: f64, h: f64, log: &mut Log) -> Result<(), ModelError> {
         let v = &self.vars;
         let q = quat(v);
-        if !(q.norm() > 1e-6) {
+        let norm = q.norm();
+        if norm.is_nan() || norm <= 1e-6 {
             if !self.waiting_logged {
                 log.warning(format!(
                     "t = {t:.3} s: the attitude input is an all-zero quaternion: no \

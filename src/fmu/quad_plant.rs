@@ -99,6 +99,7 @@ pub struct PlantVars {
     pub max_touchdown_speed: f64,
     pub thrust_u_full: f64,
     pub rotor_tip_speed: f64,
+    pub thrust_extra_loss: f64,
 }
 
 include!(concat!(env!("OUT_DIR"), "/QuadPlant_variables.rs"));
@@ -185,6 +186,7 @@ impl QuadPlant {
             thrust_k_u: v.thrust_K_U,
             thrust_u_full: v.thrust_u_full,
             loss_table: PlantParams::default().loss_table,
+            extra_loss: v.thrust_extra_loss,
             battery: super::rint_params!(v),
             power: PowerParams {
                 rotor_count: count("rotor.count", v.rotor_count)?,

@@ -3,7 +3,7 @@
 use super::power::PowerParams;
 use crate::battery::rint::RintParams;
 use crate::battery::thrust_loss::DEFAULT_SOE_LOSS_TABLE;
-use crate::math::{check_finite, check_non_negative, check_positive, ParamError};
+use crate::math::{check_finite, check_non_negative, check_positive, check_range, ParamError};
 use serde::{Deserialize, Serialize};
 
 /// `battery_source`: where the loaded voltage comes from.
@@ -99,6 +99,10 @@ pub struct PlantParams {
     /// `thrust.loss_table`: (SOE, loss) points of the SOE spline. Default
     /// [`DEFAULT_SOE_LOSS_TABLE`].
     pub loss_table: Vec<(f64, f64)>,
+    /// `thrust.extra_loss`, in [0, 0.99] (tunable): a thrust loss on top of the battery's,
+    /// `lambda = (1 - loss) (1 - extra_loss)`, for a damaged propeller or a test of a
+    /// sudden effectiveness drop. Default 0.
+    pub extra_loss: f64,
     /// `battery.*`: the internal Rint battery.
     pub battery: RintParams,
     /// `rotor.*`, `power.*`: the power model.
@@ -132,6 +136,7 @@ impl Default for PlantParams {
             thrust_k_u: 1.0,
             thrust_u_full: 0.0,
             loss_table: DEFAULT_SOE_LOSS_TABLE.to_vec(),
+            extra_loss: 0.0,
             battery: RintParams::default(),
             power: PowerParams::default(),
             pad_x: 0.0,
@@ -149,6 +154,7 @@ impl PlantParams {
     pub fn validate(&self) -> Result<(), ParamError> {
         check_positive("mass", self.mass)?;
         check_positive("g", self.g)?;
+        check_range("thrust.extra_loss", self.extra_loss, 0.0, 0.99)?;
         check_finite("init.pos.x", self.init_pos[0])?;
         check_finite("init.pos.y", self.init_pos[1])?;
         check_finite("init.pos.z", self.init_pos[2])?;

@@ -12,7 +12,7 @@ use super::rigid_body::{
 };
 use crate::battery::rint::{Electrical, RintBattery};
 use crate::battery::thrust_loss::{loaded_voltage_full, ThrustLossModel};
-use crate::math::{substep_count, ParamError, StepError};
+use crate::math::{check_range, substep_count, ParamError, StepError};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -421,6 +421,11 @@ impl Plant {
         }
     }
 
+    /// Thrust effectiveness of the coupling: `(1 - loss(SOE, U_L)) (1 - thrust.extra_loss)`.
+    fn effectiveness(&self, soe: f64, u_l: f64) -> f64 {
+        (1.0 - self.loss_model.loss(soe, u_l)) * (1.0 - self.params.extra_loss)
+    }
+
     /// Thrust, power and battery operating point at state `x` (see the module docs).
     fn algebraic(&self, x: &StateVec, ctx: &Ctx) -> Algebraic {
         let rho = density(-x[IP + 2]);
@@ -435,7 +440,7 @@ impl Plant {
                 let soe = x[ISOE];
                 let (lam_c, p, e) = if !self.loss_model.uses_voltage() {
                     // SOE spline: lambda from the state, no loop.
-                    let lam = 1.0 - self.loss_model.loss(soe, 0.0);
+                    let lam = self.effectiveness(soe, 0.0);
                     let p = demand(lam);
                     (lam, p, self.battery.electrical_at(soe, p))
                 } else if treq > 0.0 {
@@ -444,7 +449,7 @@ impl Plant {
                     let mut lam = 1.0;
                     for _ in 0..8 {
                         let e = self.battery.electrical_at(soe, demand(lam));
-                        let new = 1.0 - self.loss_model.loss(soe, e.voltage);
+                        let new = self.effectiveness(soe, e.voltage);
                         let done = (new - lam).abs() <= 1e-12;
                         lam = new;
                         if done {
@@ -457,7 +462,7 @@ impl Plant {
                     // No thrust requested: P = avionics whatever lambda is.
                     let p = demand(0.0);
                     let e = self.battery.electrical_at(soe, p);
-                    (1.0 - self.loss_model.loss(soe, e.voltage), p, e)
+                    (self.effectiveness(soe, e.voltage), p, e)
                 };
                 let depleted = soe <= 0.0;
                 let beta = if e.limited {
@@ -488,7 +493,7 @@ impl Plant {
                 let u = ctx.ext_voltage;
                 let no_voltage = u.is_nan() || u <= 0.0;
                 let soe = ctx.ext_soe.clamp(0.0, 1.0);
-                let lam_c = 1.0 - self.loss_model.loss(soe, u.max(0.0));
+                let lam_c = self.effectiveness(soe, u.max(0.0));
                 let p = demand(lam_c);
                 let lambda = if no_voltage { 0.0 } else { lam_c };
                 let electrical = Electrical {
@@ -722,6 +727,13 @@ impl Plant {
 }
 
 impl Plant {
+    /// Changes `thrust.extra_loss` (tunable) mid-run: a sudden drop of effectiveness.
+    pub fn set_extra_loss(&mut self, extra: f64) -> Result<(), PlantError> {
+        check_range("thrust.extra_loss", extra, 0.0, 0.99).map_err(PlantError::Param)?;
+        self.params.extra_loss = extra;
+        Ok(())
+    }
+
     /// Changes `battery.discharge_factor` (tunable) mid-run.
     pub fn set_discharge_factor(&mut self, df: f64) -> Result<(), PlantError> {
         self.battery

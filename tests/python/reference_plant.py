@@ -24,8 +24,13 @@ from scipy.interpolate import make_lsq_spline
 
 
 def fmu_defaults(model_description_xml: str) -> dict:
-    """Parameter start values of a modelDescription.xml (the FMU's defaults), by name."""
-    root = ET.parse(model_description_xml).getroot()
+    """Parameter start values of a modelDescription.xml (the FMU's defaults), by name.
+
+    `model_description_xml` is a path, or the XML text itself (starting with '<')."""
+    if model_description_xml.lstrip().startswith("<"):
+        root = ET.fromstring(model_description_xml)
+    else:
+        root = ET.parse(model_description_xml).getroot()
     out = {}
     for sv in root.iter("ScalarVariable"):
         if sv.get("causality") != "parameter":
