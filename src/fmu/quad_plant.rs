@@ -282,7 +282,9 @@ impl Model for QuadPlant {
 
     fn initialize(&mut self, _start_time: f64, _log: &mut Log) -> Result<(), ModelError> {
         let params = self.params()?;
-        self.plant = Some(Plant::new(params).map_err(err)?);
+        let mut plant = Plant::new(params).map_err(err)?;
+        plant.evaluate(&self.inputs()).map_err(err)?;
+        self.plant = Some(plant);
         self.write_outputs();
         Ok(())
     }

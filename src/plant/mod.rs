@@ -19,7 +19,9 @@
 //! `p` (3), `v` (3), attitude quaternion `q = (w, x, y, z)` body to NED (Hamilton), body
 //! rates `omega` (3), battery SOE, SOC, R0 and its noise generator, `on_ground`, `crashed`,
 //! a "depleted in flight" flag, the charger (timer, `charge_complete`, `charge_count`), event
-//! edge flags, the simulated time and the algebraic outputs of the last step. Initial state:
+//! edge flags, the simulated time and the algebraic outputs (evaluated at the state at the
+//! end of the last step with that step's inputs; at initialization, at the initial state
+//! with the inputs set before it, [`Plant::evaluate`]). Initial state:
 //! `p = init.pos` (on the ground iff `init.pos.z = 0`; `init.pos.z > 0` is refused),
 //! `v = 0`, `q = (1, 0, 0, 0)`, `omega = 0`, `SOE = SOC = battery.soe_init`,
 //! `R0 = battery.r0_init`, generator seeded with `battery.seed`.
@@ -52,7 +54,9 @@
 //!    `U_oc^2 - 4 R0 P < 0`: `I = U_oc / (2 R0), U_L = U_oc / 2, P_del = U_oc^2 / (4 R0),
 //!    limited`; else `I = 2P / (U_oc + sqrt(U_oc^2 - 4 R0 P))`, `U_L = U_oc - I R0`,
 //!    `P_del = P`.
-//! 5. Coupling lambda_c = 1 - loss ([`crate::battery::thrust_loss`]), loss clamped to
+//! 5. Coupling lambda_c = (1 - loss) (1 - thrust.extra_loss)
+//!    ([`crate::battery::thrust_loss`]; `thrust.extra_loss`, default 0, is a tunable extra
+//!    loss: a damaged propeller or a test of a sudden drop), loss clamped to
 //!    [0, 0.999]:
 //!    - `thrust_model = 0` (soe_spline): `loss = s(clamp(SOE, 0, 1))`, `s` the least-squares
 //!      cubic spline (clamped B-spline basis, boundary knots at the table range 0 and 1,
@@ -62,7 +66,7 @@
 //!      `0.10 + 0.125 (0.9 - SOE)` on [0.1, 0.9], `0.10 - 0.125 t - 87.5 t^3` for
 //!      SOE > 0.9 (`t = SOE - 0.9`), sampled at SOE = 0, 0.025, 0.05, 0.075, 0.1, 0.2, ...,
 //!      0.8, 0.9, 0.925, 0.95, 0.975, 1 (loss 0.8 at SOE 0, 0.2 at 0.1, 0.1 at 0.9, 0 at 1).
-//!      Loss depends on SOE only: `lambda_c = 1 - s(SOE)`, `P = P(lambda_c T_req)`.
+//!      Loss depends on SOE only: `lambda_c = (1 - s(SOE)) (1 - extra_loss)`, `P = P(lambda_c T_req)`.
 //!    - `thrust_model = 1` (voltage): `loss = thrust.K_U (1 - U_L / U_L_full)`, with
 //!      `U_L_full = thrust.u_full` if > 0, else the loaded voltage of a full internal battery
 //!      (SOE 1, R0 = r0_init) at the hover power `P(m g)` at h = 0 in still air
@@ -79,7 +83,7 @@
 //!    (the demand), `battery.voltage = U_L`, `battery.current = I`, `battery.ocv = U_oc`.
 //! 7. External battery (`battery_source = 1`): the internal battery is frozen and bypassed;
 //!    `U = ext_battery.voltage`, `SOE_e = clamp(ext_battery.soe, 0, 1)`;
-//!    `lambda_c = 1 - loss(SOE_e, max(U, 0))`, `P = P(lambda_c T_req)`; if `U <= 0` ("no
+//!    `lambda_c = (1 - loss(SOE_e, max(U, 0))) (1 - extra_loss)`, `P = P(lambda_c T_req)`; if `U <= 0` ("no
 //!    measurement yet"): `lambda = 0` (no thrust), `I = 0`, else `lambda = lambda_c`,
 //!    `I = P / U`. Outputs mirror the inputs: `battery.voltage = battery.ocv = max(U, 0)`,
 //!    `battery.soe = battery.soc = SOE_e`, `battery.r0 = 0` (unknown). `power = P` is what
@@ -144,7 +148,7 @@
 //! `battery.r0_sigma` 1e-4 Ohm/sqrt(s), `battery.seed` 1, `battery.soe_init` 1,
 //! `battery.discharge_factor` 1. Coupling: `thrust_model` 0, `thrust.K_U` 1,
 //! `thrust.u_full` 0 (auto). Pad: `pad.x` = `pad.y` = 0, `pad.radius` 0.3 m,
-//! `charge_time` 10 s, `max_touchdown_speed` 1 m/s. Measured hover endurance at 1.5 m
+//! `charge_time` 10 s, `max_touchdown_speed` 1.5 m/s. Measured hover endurance at 1.5 m
 //! (test `hover_discharge_energy_bookkeeping_and_endurance`): thrust loss 20% after 584 s,
 //! 30% after 619 s (10.3 min, SOE 0.046).
 

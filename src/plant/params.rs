@@ -116,9 +116,9 @@ pub struct PlantParams {
     pub pad_radius: f64,
     /// `charge_time`, s, >= 0. Default 10 (the paper's simulation).
     pub charge_time: f64,
-    /// `max_touchdown_speed`, m/s, > 0. Default 1.0: a typical landing-gear limit for a
-    /// small multirotor (the mission's landing descends at well under 1 m/s; a fall from
-    /// 5 cm already reaches 1 m/s).
+    /// `max_touchdown_speed`, m/s, > 0. Default 1.5: a landing-gear limit for a small
+    /// multirotor. The mission's landing descends at well under 1 m/s, but it disarms at
+    /// h_a = 5 cm and a fall from there reaches 1 m/s, so the limit must be above that.
     pub max_touchdown_speed: f64,
 }
 

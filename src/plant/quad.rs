@@ -550,6 +550,31 @@ impl Plant {
         dx
     }
 
+    /// Requested thrust: `clamp(thrust_cmd, 0, thrust_max)` when armed and not crashed.
+    fn requested_thrust(&self, inputs: &PlantInputs) -> f64 {
+        if inputs.armed && !self.crashed {
+            inputs.thrust_cmd.clamp(0.0, self.params.thrust_max)
+        } else {
+            0.0
+        }
+    }
+
+    /// The algebraic outputs (thrust, power, battery operating point) at the current state
+    /// for `inputs`, without integrating: the outputs at initialization, where the inputs
+    /// set before `fmi2ExitInitializationMode` count. Non-finite inputs are refused.
+    pub fn evaluate(&mut self, inputs: &PlantInputs) -> Result<(), PlantError> {
+        let treq = self.requested_thrust(inputs);
+        if !treq.is_finite() {
+            return Err(PlantError::NonFiniteInput {
+                name: "thrust_cmd",
+                value: inputs.thrust_cmd,
+            });
+        }
+        let ctx = self.ctx(inputs, treq);
+        self.last = self.algebraic(&self.state_vec(), &ctx);
+        Ok(())
+    }
+
     /// Advance by one communication step `h` with `inputs` held; new events are appended
     /// to `events`. Refuses (and leaves the state unchanged) a non-finite or non-positive
     /// `h`, a step needing more than 10^7 internal steps, and non-finite inputs.
@@ -579,12 +604,7 @@ impl Plant {
         let hs = h / n as f64;
 
         let armed = inputs.armed && !self.crashed;
-        let tmax = self.params.thrust_max;
-        let treq = if armed {
-            inputs.thrust_cmd.clamp(0.0, tmax)
-        } else {
-            0.0
-        };
+        let treq = self.requested_thrust(inputs);
         let saturated = armed && treq != inputs.thrust_cmd;
         if saturated && !self.flags.saturated {
             events.push(PlantEvent::ThrustSaturated {

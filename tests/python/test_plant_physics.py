@@ -497,3 +497,17 @@ def test_external_rint_battery_matches_the_internal_battery(instance, params):
     assert (e_vel <= bv).all() and (e_pos <= bp).all()
     assert (e_soe <= bs).all() and (e_pow <= bP).all() and (e_u <= bu).all()
 
+
+
+def test_outputs_at_initialization_use_the_inputs_set_before_it(instance):
+    """thrust = thrust_effectiveness * clamp(thrust_cmd) holds at t = 0 too: the outputs of
+    fmi2ExitInitializationMode are evaluated with the inputs the master set before it."""
+    p = instance("QuadPlant")
+    p.slave.setupExperiment(startTime=0.0)
+    p.slave.enterInitializationMode()
+    p.set({"armed": True, "thrust_cmd": 7.848})
+    p.slave.exitInitializationMode()
+    lam = p.get("thrust_effectiveness")
+    assert 0.99 < lam <= 1.0
+    assert p.get("thrust") == pytest.approx(lam * 7.848, rel=1e-15)
+    assert p.get("power") > 100.0  # hover power, not the 5 W of the avionics alone
