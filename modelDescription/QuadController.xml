@@ -462,8 +462,8 @@
     </ScalarVariable>
     <!-- 86 -->
     <ScalarVariable name="trajectory" valueReference="86" causality="parameter" variability="fixed"
-      description="Reference trajectory: 0 circle, 1 lawnmower, 2 waypoints (mission_file)">
-      <Integer min="0" max="2" start="0"/>
+      description="Reference trajectory: 0 circle, 1 lawnmower, 2 waypoints (mission_file), 3 hover over the pad at z_traj (the endurance test)">
+      <Integer min="0" max="3" start="0"/>
     </ScalarVariable>
     <!-- 87 -->
     <ScalarVariable name="circle.center.x" valueReference="87" causality="parameter" variability="fixed"
