@@ -64,7 +64,8 @@ def plot(table, out: Path) -> None:
     ax.plot(y, x, lw=0.8, label="vehicle")
     segs = segments(mode)
     for k, (a, b) in enumerate(segs):
-        ax.plot(y[b], x[b], "rx", ms=9, label="interruption" if k == 0 else None)
+        if b < len(mode) - 1:  # the last run may just be where the record ends
+            ax.plot(y[b], x[b], "rx", ms=9, label="interruption" if k == 0 else None)
         if k > 0:
             ax.plot(y[a], x[a], "go", mfc="none", ms=9, label="resume" if k == 1 else None)
     ax.plot(0, 0, "ks", ms=10, label="charging pad")
