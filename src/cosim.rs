@@ -56,6 +56,10 @@ pub struct ModelUnit<M: Model> {
     pub name: String,
     pub model: M,
     log: Log,
+    initialized: bool,
+    /// A (tunable) parameter was set after initialization: the model hears of it before
+    /// the next step, as through the FFI layer.
+    parameters_changed: bool,
 }
 
 impl<M: Model> ModelUnit<M> {
@@ -64,6 +68,8 @@ impl<M: Model> ModelUnit<M> {
             name: name.to_owned(),
             model: M::new(env),
             log: Log::default(),
+            initialized: false,
+            parameters_changed: false,
         }
     }
 }
@@ -86,6 +92,15 @@ impl<M: Model> Unit for ModelUnit<M> {
         }
     }
     fn set(&mut self, v: &VariableInfo, value: &Value) -> Result<(), String> {
+        if self.initialized && v.causality == crate::model::Causality::Parameter {
+            if v.variability != crate::model::Variability::Tunable {
+                return Err(format!(
+                    "{}.{} is a fixed parameter: set it before initialization",
+                    self.name, v.name
+                ));
+            }
+            self.parameters_changed = true;
+        }
         let vars = self.model.vars_mut();
         let r = v.value_reference;
         let ok = match (v.ty, value) {
@@ -106,9 +121,17 @@ impl<M: Model> Unit for ModelUnit<M> {
     fn initialize(&mut self, start_time: f64) -> Result<(), String> {
         self.model
             .initialize(start_time, &mut self.log)
-            .map_err(|e| format!("{}: initialization: {e}", self.name))
+            .map_err(|e| format!("{}: initialization: {e}", self.name))?;
+        self.initialized = true;
+        Ok(())
     }
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), String> {
+        if self.parameters_changed {
+            self.model
+                .parameters_changed(&mut self.log)
+                .map_err(|e| format!("{}: applying changed parameters: {e}", self.name))?;
+            self.parameters_changed = false;
+        }
         self.model
             .do_step(t, h, &mut self.log)
             .map_err(|e| format!("{}: step at t = {t}: {e}", self.name))

@@ -137,3 +137,27 @@ fn every_variable_of_the_tables_is_reachable_by_name_in_the_native_master() {
     // A type mismatch is an error, not a silent conversion.
     assert!(m.set("p", "mass", Value::Integer(1)).is_err());
 }
+
+#[test]
+fn tunable_parameters_act_mid_run_and_fixed_ones_are_refused() {
+    let env = Environment::default();
+    let mut m = Master::new();
+    m.add(Box::new(ModelUnit::<QuadPlant>::new("p", &env)));
+    m.set("p", "armed", true).unwrap();
+    m.set("p", "thrust_cmd", 5.0).unwrap();
+    m.initialize(0.0).unwrap();
+    m.step(0.002).unwrap();
+    let lam_prev = m.real("p", "thrust_effectiveness").unwrap();
+    m.step(0.002).unwrap();
+    let lam0 = m.real("p", "thrust_effectiveness").unwrap();
+    m.set("p", "thrust.extra_loss", 0.1).unwrap();
+    m.step(0.002).unwrap();
+    let lam1 = m.real("p", "thrust_effectiveness").unwrap();
+    // The battery's own effectiveness drifts by (lam0 - lam_prev) per step (less with less
+    // thrust); on top of that the extra loss multiplies it by 0.9.
+    let drift = (lam0 - lam_prev).abs();
+    assert!(drift < 1e-5, "drift {drift}");
+    assert!((lam1 - 0.9 * lam0).abs() <= 2.0 * drift, "{lam0} -> {lam1}");
+    let e = m.set("p", "mass", 1.0).unwrap_err();
+    assert!(e.contains("fixed parameter"), "{e}");
+}

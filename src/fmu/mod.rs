@@ -40,6 +40,13 @@ pub(crate) fn seed(name: &str, value: i32) -> Result<u64, ModelError> {
     u64::try_from(value).map_err(|_| ModelError(format!("{name} must be >= 0, got {value}")))
 }
 
+/// What initialization built, or the error for a call before it (the FFI layer's state
+/// machine prevents that; the models do not rely on it).
+pub(crate) fn built<T>(x: &mut Option<T>) -> Result<&mut T, ModelError> {
+    x.as_mut()
+        .ok_or_else(|| ModelError::new("the model is not initialized"))
+}
+
 /// Any `Display` error as a [`ModelError`].
 pub(crate) fn err(e: impl std::fmt::Display) -> ModelError {
     ModelError(e.to_string())

@@ -10,12 +10,11 @@
 //! Before the first real measurement (an all-zero attitude quaternion, which fmpy's SSP
 //! master hands over at t = 0) the controller commands motors off and logs it once.
 
-use super::err;
 use super::quad_plant::resource_path;
+use super::{built, err};
 use crate::control::attitude::{desired_attitude, desired_rate_feedforward, AttitudeController};
 use crate::control::position::{AdaptiveParams, PositionController, PositionGains};
 use crate::control::ControllerKind;
-use crate::mission::automaton::Mode;
 use crate::mission::manager::{MissionInputs, MissionManager};
 use crate::mission::params::{MissionParams, ModeGainTable, ModeGains, ReturnPolicy};
 use crate::mission::threshold::Calibration;
@@ -390,10 +389,7 @@ impl Model for QuadController {
         let p = Vector3::new(v.pos_x, v.pos_y, v.pos_z);
         let vel = Vector3::new(v.vel_x, v.vel_y, v.vel_z);
         let (on_ground, yaw) = (v.on_ground, v.yaw_sp);
-        let l = self
-            .inner
-            .as_mut()
-            .ok_or_else(|| ModelError::new("not initialized"))?;
+        let l = built(&mut self.inner)?;
         let mi = MissionInputs {
             p,
             v: vel,
@@ -467,7 +463,6 @@ impl Model for QuadController {
         v.tracking_error = mo.tracking_error;
         v.mission_status = a.mission_status.code();
         v.return_count = i32::try_from(a.return_count).unwrap_or(i32::MAX);
-        let _ = Mode::Disarm;
         Ok(())
     }
 }

@@ -5,7 +5,7 @@
 //! RK4 sub-steps, writes the outputs and logs the plant's events (saturation, brownout,
 //! touchdown, crash, recharge), each once when it begins.
 
-use super::err;
+use super::{built, err};
 use crate::model::{Environment, Log, Model, ModelError, VariableAccess};
 use crate::plant::params::{BatterySource, PlantParams, ThrustModelKind};
 use crate::plant::power::PowerParams;
@@ -288,20 +288,18 @@ impl Model for QuadPlant {
     }
 
     fn parameters_changed(&mut self, _log: &mut Log) -> Result<(), ModelError> {
-        let df = self.vars.battery_discharge_factor;
-        let plant = self
-            .plant
-            .as_mut()
-            .ok_or_else(|| ModelError::new("not initialized"))?;
-        plant.set_discharge_factor(df).map_err(err)
+        let (df, extra) = (
+            self.vars.battery_discharge_factor,
+            self.vars.thrust_extra_loss,
+        );
+        let plant = built(&mut self.plant)?;
+        plant.set_discharge_factor(df).map_err(err)?;
+        plant.set_extra_loss(extra).map_err(err)
     }
 
     fn do_step(&mut self, t: f64, h: f64, log: &mut Log) -> Result<(), ModelError> {
         let inputs = self.inputs();
-        let plant = self
-            .plant
-            .as_mut()
-            .ok_or_else(|| ModelError::new("not initialized"))?;
+        let plant = built(&mut self.plant)?;
         self.events.clear();
         let r = plant.step(&inputs, h, &mut self.events);
         for e in &self.events {

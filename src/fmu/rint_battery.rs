@@ -4,7 +4,7 @@
 //! substep rule as the plant's internal battery, so the two agree to coupling-delay
 //! accuracy.
 
-use super::{err, rint_params};
+use super::{built, err, rint_params};
 use crate::battery::rint::RintBattery as Rint;
 use crate::model::{finite, positive, Environment, Log, Model, ModelError, VariableAccess};
 use serde::{Deserialize, Serialize};
@@ -102,20 +102,14 @@ impl Model for RintBattery {
 
     fn parameters_changed(&mut self, _log: &mut Log) -> Result<(), ModelError> {
         let df = self.vars.battery_discharge_factor;
-        let b = self
-            .battery
-            .as_mut()
-            .ok_or_else(|| ModelError::new("not initialized"))?;
+        let b = built(&mut self.battery)?;
         b.set_discharge_factor(df).map_err(err)
     }
 
     fn do_step(&mut self, t: f64, h: f64, log: &mut Log) -> Result<(), ModelError> {
         let p = finite("power", self.vars.power)?;
         let step_max = self.vars.step_max;
-        let b = self
-            .battery
-            .as_mut()
-            .ok_or_else(|| ModelError::new("not initialized"))?;
+        let b = built(&mut self.battery)?;
         let s = b.step(p, h, step_max).map_err(err)?;
         if s.any_limited && !self.limited {
             log.warning(format!(

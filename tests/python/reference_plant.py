@@ -110,6 +110,7 @@ class PlantParams:
         assert d.get("battery.r0_sigma", 0.0) == 0.0 and d.get("battery.r0_drift", 0.0) == 0.0, \
             "reference needs a deterministic R0"
         assert d.get("thrust.loss_table", "") == "", "reference fits the default table"
+        assert d.get("thrust.extra_loss", 0.0) == 0.0, "reference has no extra thrust loss"
         return cls(mass=d["mass"], g=d["g"], thrust_max=d["thrust_max"],
                    rotor_count=d["rotor.count"], rotor_radius=d["rotor.radius"],
                    tip_speed=d["rotor.tip_speed"], figure_of_merit=d["power.figure_of_merit"],

@@ -181,6 +181,9 @@ def test_trajectory_matches_the_independent_reference(instance, params, referenc
     print(f"\nreference vs FMU (h = 2 ms, 60 s): pos {e_pos:.3g} m, vel {e_vel:.3g} m/s, "
           f"att {e_att:.3g}, SOE {e_soe:.3g}, SOC {e_soc:.3g}, U_L {e_u:.3g} V, P {e_p:.3g} W")
     assert e_pos < 1e-3                      # the requirement
+    # Integration accuracy proper: the FMU's RK4 at 1 ms and DOP853 at rtol 1e-10 should both
+    # be within ~1e-8 m of the exact solution over 60 s; 1e-6 m leaves a factor 100.
+    assert e_pos < 1e-6 and e_vel < 1e-6
     # SOE: the reference's rtol 1e-10 on a quantity ~1 plus the FMU's RK4 error at 1 ms
     # (h^4 ~ 1e-12 relative per unit time) give ~1e-9; 1e-8 leaves a factor 10.
     assert e_soe < 1e-8 and e_soc < 1e-8
@@ -249,9 +252,12 @@ def test_hover_power_at_the_defaults(instance):
 
 def test_communication_step_independence(instance, reference):
     """Same schedule (inputs change every 100 ms) at h = 1, 2, 4, 20 ms: with step_max = 1 ms
-    all of these run 1 ms internal steps, so they agree to round-off (bound 1e-9 m, m/s;
-    1e-12 SOE). h = 2.5 ms runs three 0.833 ms steps per communication step instead: it
-    agrees to RK4 accuracy (bound 1e-6 m; the docs quote 3e-8 to 1e-7 m)."""
+    all of these run the same 1 ms internal steps (h / n with n = h / step_max), which the
+    docs promise to be identical bit for bit; we assert 1e-9 m, m/s and 1e-12 SOE (round-off
+    level, far below the ~1e-7 m by which RK4 at different internal steps would differ) and
+    report whether they are bit-identical. h = 2.5 ms runs three 0.833 ms steps per
+    communication step instead: it agrees to RK4 accuracy (bound 1e-6 m, m/s, 1e-9 SOE;
+    the docs quote 3e-8 to 1e-7 m for their own manoeuvre)."""
     schedule, _ = reference
     runs = {h: fmu_run(instance, schedule, h, PIECE) for h in (0.001, 0.004, 0.02, 0.0025)}
     t2, d2, _ = fmu_run(instance, schedule, H, 0.02)
@@ -263,7 +269,7 @@ def test_communication_step_independence(instance, reference):
         e_vel = np.abs(d[:, VEL] - d1[:, VEL]).max()
         e_soe = np.abs(d[:, SOE] - d1[:, SOE]).max()
         print(f"\nh = {h * 1e3:g} ms vs 1 ms: pos {e_pos:.3g} m, vel {e_vel:.3g} m/s, "
-              f"SOE {e_soe:.3g}")
+              f"SOE {e_soe:.3g}, bit-identical: {np.array_equal(d, d1)}")
         if h == 0.0025:
             assert e_pos < 1e-6 and e_vel < 1e-6 and e_soe < 1e-9
         else:
@@ -318,6 +324,14 @@ def test_brownout_outputs_stay_finite_thrust_collapses_and_is_logged(instance, p
     assert err_lam < 1e-9
     warnings = [m for s, c, m in inst.messages if s == 1 and "brownout" in m.lower()]
     assert len(warnings) == 1, inst.messages
+    # The reference, with the same brownout rule, follows the fall and the discharge
+    # (dSOE/dt = -(P_del + I^2 R0) / E_crit = -U_oc^2 / (2 R0 E_crit) here).
+    p5 = rp.PlantParams.from_fmu(defaults(), {**DETERMINISTIC_R0, "battery.r0_init": r0})
+    sol = rp.integrate_piece(p5, rp.initial_state(), rp.Inputs(thrust_cmd=mg), 0.0, 250 * H)
+    e_z = abs(sol.y[2, -1] - d[-1, IX["pos.z"]])
+    e_soe = abs(sol.y[10, -1] - d[-1, SOE])
+    print(f"brownout fall vs reference after 0.5 s: z {e_z:.3g} m, SOE {e_soe:.3g}")
+    assert e_z < 1e-6 and e_soe < 1e-8
 
 
 # --------------------------------------------------------------------------- external battery
@@ -327,29 +341,28 @@ BATTERY_PARAMS = ["battery.capacity", "battery.energy", "battery.v_L", "battery.
                   "battery.lambda_b", "battery.gamma", "battery.r0_init", "battery.r0_drift",
                   "battery.r0_sigma", "battery.seed", "battery.soe_init",
                   "battery.discharge_factor", "step_max"]
+BAT_OUT = ["voltage", "soe", "soc", "current", "ocv", "r0"]
 
 
-def test_external_rint_battery_matches_the_internal_battery(instance, params):
+def run_external_pair(instance, params):
     """Plant A (internal battery) and plant B (battery_source = 1) + RintBattery.fmu, stepped
-    Gauss-Seidel (B, then the battery with B's new power, then B's ext inputs from the
-    battery) at h = 2 ms for 120 s, same inputs (a hover law evaluated on A every 100 ms),
-    default battery parameters on both sides (R0 noise included)."""
-    d = defaults()
-    bd = defaults("RintBattery")
-    for n in BATTERY_PARAMS:
-        assert bd[n] == d[n], n                       # same defaults on both sides
+    by hand at h = 2 ms for 120 s: A; B; battery `power` <- B `power`; battery; B
+    `ext_battery.voltage/soe` <- battery `voltage/soe` (Gauss-Seidel, B before the battery).
+    Same inputs for A and B (a hover law evaluated on A every 100 ms); default battery
+    parameters on both sides, R0 noise included. Returns per-step outputs and T_req."""
     a = instance("QuadPlant", instance_name="A")
     b = instance("QuadPlant", instance_name="B")
     bat = instance("RintBattery")
     a.init(dict(START))
     b.init({**START, "battery_source": 1})
     bat.init({})
-    vrs_a = [a.vr(n) for n in OUT]
-    vr_bp, vr_bext = b.vr("power"), [b.vr("ext_battery.voltage"), b.vr("ext_battery.soe")]
-    bat_out = ["voltage", "soe", "soc", "current", "ocv", "r0"]
-    vr_bat = [bat.vr(n) for n in bat_out]
-    vr_bat_p = bat.vr("power")
-    b.slave.setReal(vr_bext, bat.slave.getReal(vr_bat[:2]))
+    vrs = [a.vr(n) for n in OUT]
+    vr_b_power = [b.vr("power")]
+    vr_b_ext = [b.vr("ext_battery.voltage"), b.vr("ext_battery.soe")]
+    vr_bat = [bat.vr(n) for n in BAT_OUT]
+    vr_bat_power = [bat.vr("power")]
+    bat0 = bat.slave.getReal(vr_bat)
+    b.slave.setReal(vr_b_ext, bat0[:2])
 
     rng = np.random.default_rng(7)
     n_pieces = round(T_EXT / PIECE)
@@ -357,42 +370,130 @@ def test_external_rint_battery_matches_the_internal_battery(instance, params):
     d_rate = rng.uniform(-0.02, 0.02, (n_pieces, 3))
     wind = (0.05, -0.05, 0.0)
     per_piece = round(PIECE / H)
-    rows_a, rows_b, rows_bat = [], [], []
+    rows_a, rows_b, rows_bat, t_req = [], [], [bat0], []
     i = 0
     for k in range(n_pieces):
-        ya = np.array(a.slave.getReal(vrs_a[:12]))
+        ya = np.array(a.slave.getReal(vrs[:12]))
         lam = a.get("thrust_effectiveness") if k else 1.0
         u = command(params, ya, lam, np.array([0.0, 0.0, -2.0]), wind, d_thrust[k],
-                    d_rate[k], 0.0).fmu()
-        a.set(u)
-        b.set(u)
+                    d_rate[k], 0.0)
+        a.set(u.fmu())
+        b.set(u.fmu())
+        tr = min(max(u.thrust_cmd, 0.0), params.thrust_max)
         for _ in range(per_piece):
             t = i * H
             a.slave.doStep(t, H)
             b.slave.doStep(t, H)
-            bat.slave.setReal([vr_bat_p], b.slave.getReal([vr_bp]))
+            bat.slave.setReal(vr_bat_power, b.slave.getReal(vr_b_power))
             bat.slave.doStep(t, H)
             vals = bat.slave.getReal(vr_bat)
-            b.slave.setReal(vr_bext, vals[:2])
+            b.slave.setReal(vr_b_ext, vals[:2])
             i += 1
-            if i % 10 == 0:
-                rows_a.append(a.slave.getReal(vrs_a))
-                rows_b.append(b.slave.getReal(vrs_a))
-                rows_bat.append(vals)
-    A, B, BAT = np.array(rows_a), np.array(rows_b), np.array(rows_bat)
+            rows_a.append(a.slave.getReal(vrs))
+            rows_b.append(b.slave.getReal(vrs))
+            rows_bat.append(vals)
+            t_req.append(tr)
+    return (np.array(rows_a), np.array(rows_b), np.array(rows_bat), np.array(t_req),
+            per_piece)
+
+
+def coupling_bounds(p: rp.PlantParams, A, pb, t_req, per_piece, soe_init=1.0):
+    """Linear propagation of the two coupling-delay errors, step by step, from h and the
+    rates of change seen in the internal-battery run A (and B's power, the battery's input):
+
+    - B holds ext_battery.soe from the previous communication point, so over step j its SOE
+      lags A's by at most |SOE_A(t_j+1) - SOE_A(t_j)| (+ the battery's own SOE offset
+      delta), its lambda by |loss'(SOE)| times that: e_lam(j);
+    - the battery holds B's power of the end of the step over the step: its SOE drifts from
+      the exact integral by at most h |P_B(t_j+1) - P_B(t_j+)| (the within-step variation;
+      the input jumps at piece starts are exact since B's power already reflects them),
+      plus the SOE effect of B's power differing from A's: |grad_v P| |dv| + dP/dT T_req
+      e_lam, times (1 + 2 R0 I / U_L) for the I^2 R0 loss, over E_crit.
+    - |dv| grows by h (T_req / m) e_lam per step, |dp| by h |dv|.
+    Returns bounds on |dv|, |dp|, |dSOE|, |dP| at the end of every step."""
+    n = len(A)
+    slope = p.spline.derivative()
+    soe = np.r_[soe_init, A[:, SOE]]                      # SOE_A(t_0 = 0) = soe_init
+    e_crit = 3600.0 * p.energy
+    # Power sensitivities at A's state (every 10th step, held: they vary slowly).
+    grad_v = np.zeros(n)
+    d_dt = np.zeros(n)
+    for j in range(0, n, 10):
+        r = A[j]
+        n_axis = -rp.body_z_axis(r[ATT])
+        rho = rp.rho_isa(-r[2])
+        base = rp.power_demand(p, r[IX["thrust"]], r[VEL], n_axis, rho)
+        g = [(rp.power_demand(p, r[IX["thrust"]], r[VEL] + 1e-6 * np.eye(3)[c], n_axis, rho)
+              - base) / 1e-6 for c in range(3)]
+        grad_v[j:j + 10] = np.linalg.norm(g)
+        d_dt[j:j + 10] = (rp.power_demand(p, r[IX["thrust"]] * (1 + 1e-7), r[VEL], n_axis, rho)
+                          - base) / (r[IX["thrust"]] * 1e-7)
+    loss_factor = 1 + 2 * A[:, IX["battery.r0"]] * A[:, IX["battery.current"]] \
+        / A[:, IX["battery.voltage"]]
+    bv, bp, bs, bP = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+    v = x = delta = 0.0
+    for j in range(n):
+        stale = abs(soe[j + 1] - soe[j])
+        lip = max(abs(slope(soe[j])), abs(slope(soe[j + 1])))
+        e_lam = lip * (stale + delta)
+        v += H * t_req[j] / p.mass * e_lam
+        x += H * v
+        if j % per_piece == 0:          # piece start: P_B(t_j) is before the input jump
+            lead = abs(pb[j + 1] - pb[j]) if j + 1 < n else 0.0
+        else:
+            lead = abs(pb[j] - pb[j - 1])
+        dpow = grad_v[j] * v + d_dt[j] * t_req[j] * e_lam
+        delta += H * (lead + dpow) * loss_factor[j] / e_crit
+        bv[j], bp[j], bs[j], bP[j] = v, x, delta, dpow
+    return bv, bp, bs, bP
+
+
+def test_external_rint_battery_matches_the_internal_battery(instance, params):
+    d = defaults()
+    bd = defaults("RintBattery")
+    for n in BATTERY_PARAMS:
+        assert bd[n] == d[n], n                       # same defaults on both sides
+    A, B, BAT, t_req, per_piece = run_external_pair(instance, params)
+    BAT_end = BAT[1:]                                  # battery outputs after each step
     assert np.isfinite(A).all() and np.isfinite(B).all() and np.isfinite(BAT).all()
-    assert A[:, 2].max() < -1.0 and 0.75 < A[-1, SOE] < 0.85
+    assert A[:, 2].max() < -1.0 and 0.75 < A[-1, SOE] < 0.85    # airborne, a long discharge
 
-    # R0: same seed, same substeps (two 1 ms substeps per 2 ms step on both sides), and the
-    # R0 update does not depend on the state: the noise sequences must be identical.
-    e_r0 = np.abs(A[:, IX["battery.r0"]] - BAT[:, 5]).max()
-    assert e_r0 == 0.0, e_r0
+    # R0: same seed, two 1 ms substeps per 2 ms step on both sides, and the R0 update does
+    # not depend on the state: the noise sequences, hence R0, must be identical.
+    assert np.array_equal(A[:, IX["battery.r0"]], BAT_end[:, 5])
+    assert A[-1, IX["battery.r0"]] > d["battery.r0_init"] + 1e-4   # drift and noise are there
+    print(f"\nR0 identical in plant A and RintBattery over {len(A)} steps; "
+          f"R0(120 s) = {A[-1, IX['battery.r0']]:.6f} Ohm")
 
-    e_pos = np.abs(A[:, POS] - B[:, POS]).max()
-    e_vel = np.abs(A[:, VEL] - B[:, VEL]).max()
-    e_soe = np.abs(A[:, SOE] - BAT[:, 1]).max()
-    e_u = np.abs(A[:, IX["battery.voltage"]] - BAT[:, 0]).max()
-    e_ext = np.abs(B[:, IX["battery.voltage"]] - BAT[:, 0]).max()
-    print(f"\nexternal vs internal battery, 120 s at 2 ms: pos {e_pos:.3g} m, vel {e_vel:.3g} "
-          f"m/s, SOE {e_soe:.3g}, U_L {e_u:.3g} V (B mirrors the battery: {e_ext:.3g} V)")
-    np.save("/tmp/ext_diag.npy", np.hstack([A, B, BAT]))
+    # B's electrical outputs mirror the external inputs it stepped with (docs, step 7):
+    # the battery's outputs of the previous communication point.
+    assert np.array_equal(B[:, IX["battery.voltage"]], BAT[:-1, 0])
+    assert np.array_equal(B[:, IX["battery.ocv"]], BAT[:-1, 0])
+    assert np.array_equal(B[:, SOE], BAT[:-1, 1]) and np.array_equal(B[:, SOC], BAT[:-1, 1])
+    assert (B[:, IX["battery.r0"]] == 0).all()
+    assert np.abs(B[:, IX["battery.current"]] * BAT[:-1, 0] / B[:, IX["power"]] - 1).max() < 1e-12
+
+    bv, bp, bs, bP = coupling_bounds(params, A, B[:, IX["power"]], t_req, per_piece,
+                                     d["battery.soe_init"])
+    e_vel = np.linalg.norm(A[:, VEL] - B[:, VEL], axis=1)
+    e_pos = np.linalg.norm(A[:, POS] - B[:, POS], axis=1)
+    e_soe = np.abs(A[:, SOE] - BAT_end[:, 1])
+    e_pow = np.abs(A[:, IX["power"]] - B[:, IX["power"]])
+    # U_L = U_oc(SOE) - I R0: |dU| <= |dU_oc/dSOE| |dSOE| + R0 / sqrt(U_oc^2 - 4 R0 P) |dP|.
+    r0, u_oc, pw = A[:, IX["battery.r0"]], A[:, IX["battery.ocv"]], A[:, IX["power"]]
+    du_dsoe = params.k_soe - params.lambda_b * params.gamma * np.exp(-params.gamma * (A[:, SOE] - bs))
+    bu = du_dsoe * bs + r0 / np.sqrt(u_oc ** 2 - 4 * r0 * (pw + bP)) * bP
+    e_u = np.abs(A[:, IX["battery.voltage"]] - BAT_end[:, 0])
+    print(f"\nexternal vs internal battery, 120 s at 2 ms (measured / bound at the worst ratio):"
+          f"\n  |dv| {e_vel.max():.3g} m/s (bound at 120 s {bv[-1]:.3g}), "
+          f"|dp| {e_pos.max():.3g} m ({bp[-1]:.3g}), SOE {e_soe.max():.3g} ({bs[-1]:.3g}), "
+          f"P {e_pow.max():.3g} W ({bP.max():.3g}), U_L {e_u.max():.3g} V ({bu.max():.3g})"
+          f"\n  worst ratios: v {(e_vel / bv).max():.2f}, p {(e_pos / bp).max():.2f}, "
+          f"SOE {(e_soe / bs).max():.2f}, P {(e_pow / bP).max():.2f}, U {(e_u / bu).max():.2f}")
+    # v, p, SOE stay near half their bounds (B's SOE lags by h/2 on average, the bound takes
+    # a full step). P and U_L reach their bounds at the first step: there the difference is
+    # exactly the one-step staleness of ext_battery.soe, which the bound is to first order
+    # (the remaining margin, 4e-4 relative, is the slope taken at the worse end of the step).
+    assert (e_vel <= bv).all() and (e_pos <= bp).all()
+    assert (e_soe <= bs).all() and (e_pow <= bP).all() and (e_u <= bu).all()
+
