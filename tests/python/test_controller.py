@@ -192,11 +192,14 @@ def test_extra_loss_hook_takes_effect_mid_run():
 # Hover through the battery life, every controller
 # --------------------------------------------------------------------------------------
 
-#: Battery drained this many times faster than nominal (see test docstrings).
+#: Nominal discharge for the first LIFE_T_FAST seconds (SOE 1 -> 0.9: the steep rise of the
+#: loss to ~0.10), then this many times faster than nominal through the near-linear part to
+#: 0.20 (see the test docstrings).
 LIFE_DISCHARGE = 4.0
-LIFE_T_END = 150.0
+LIFE_T_FAST = 60.0
+LIFE_T_END = 195.0
 LIFE_EVERY = 10  # record every 20 ms
-LIFE_SETTLE = 10.0  # s after entering tracking before the "steady" window opens
+LIFE_SETTLE = 10.0  # s after entering tracking before the steady window opens
 LIFE_REC = ["plant.pos.z", "plant.thrust_loss", "plant.thrust_effectiveness", "plant.crashed",
             "controller.sp.pos.z", "controller.ref.pos.z", "controller.theta_hat",
             "controller.thrust_loss_est", "controller.mode"]
@@ -219,6 +222,13 @@ class Life:
         return self.r["plant.pos.z"] - self.r["controller.sp.pos.z"]
 
     @property
+    def est_settle(self):
+        """Time from which |thrust_loss_est - thrust_loss| < 0.01 up to the 20% point."""
+        r = self.r
+        return settle_time(r["time"], r["controller.thrust_loss_est"] - r["plant.thrust_loss"],
+                           0.01, 0.0, self.t_20)
+
+    @property
     def pd_sag_prediction(self):
         lam = self.r["plant.thrust_effectiveness"]
         return MG * (1.0 / lam - 1.0) / CTRL["kp.z"]
@@ -230,13 +240,15 @@ def life_runs():
 
     def get(code: int) -> Life:
         if code not in cache:
-            from quadsim.runner import run
-
-            r = run({"controller": fmu_path("QuadController"), "plant": fmu_path("QuadPlant")},
-                    LIFE_T_END, H, LIFE_REC, order=ORDER, every=LIFE_EVERY,
+            with CoSimulation(
+                    {"controller": fmu_path("QuadController"), "plant": fmu_path("QuadPlant")},
                     parameters={"controller": {**HOVER, "controller": code,
-                                               "mission_enabled": False},
-                                "plant": {"battery.discharge_factor": LIFE_DISCHARGE}})
+                                               "mission_enabled": False}},
+                    order=ORDER) as sim:
+                a = sim.run(LIFE_T_FAST, H, LIFE_REC, every=LIFE_EVERY)
+                sim.units["plant"].set({"battery.discharge_factor": LIFE_DISCHARGE})
+                b = sim.run(LIFE_T_END, H, LIFE_REC, every=LIFE_EVERY)
+            r = {k: np.concatenate([a[k], b[k][1:]]) for k in a}
             t = r["time"]
             life = Life(code, r)
             life.t_track = first_time(t, r["controller.mode"] == 1)
@@ -255,34 +267,36 @@ def _check_life_run(life: Life):
     after = (t >= life.t_track) & (t <= life.t_20)
     assert np.all(r["controller.mode"][after] == 1), "left tracking during the hover"
     assert not np.any(r["plant.crashed"][t <= life.t_20])
-    assert r["plant.thrust_loss"][life.window][0] < 0.15  # the window really spans the growth
+    assert r["plant.thrust_loss"][life.window][0] < 0.08  # the window spans the growth
 
 
 @pytest.mark.parametrize("code", ADAPTIVE, ids=[NAMES[c] for c in ADAPTIVE])
 def test_adaptive_laws_hold_altitude_through_the_battery_life(life_runs, code):
     """Hover at z_traj from a full battery until the true loss reaches 20%: the steady
-    altitude error (10 s after entering tracking, up to the 20% point) stays below 1 cm,
-    both against the reference and against the position setpoint p_d.
+    altitude error (window: 10 s after entering tracking, loss ~5%, up to the 20% point)
+    stays below 1 cm, both against the reference and against the position setpoint p_d, and
+    the estimate follows the true loss within 0.01.
 
-    The battery drains 4x faster than nominal (``battery.discharge_factor = 4``): the loss
-    versus SOE is the same, only time is compressed (20% at ~146 s instead of ~585 s). A
-    faster ramp can only increase the adaptation lag (PMRAC: dTheta ~ 2 m^2 k_pr^2 /
-    (gamma q_v) * dTheta/dt = 0.64 s * dTheta/dt), so the errors measured here bound the
-    nominal ones."""
+    Nominal discharge for the first 60 s (SOE 1 -> 0.9, the steep rise of the loss to
+    ~0.10); then the battery drains 4x faster (``battery.discharge_factor = 4``, tunable)
+    through the near-linear part: the loss versus SOE is the same, only time is compressed
+    (20% at ~191 s instead of ~585 s). A faster ramp can only increase the adaptation lag
+    (PMRAC: dTheta = 2 m^2 k_pr^2 / (gamma q_v) * dTheta/dt = 0.64 s * dTheta/dt), so the
+    errors measured in that part bound the nominal ones."""
     life = life_runs(code)
     _check_life_run(life)
     w = life.window
     assert np.max(np.abs(life.err_ref[w])) < 0.01
     assert np.max(np.abs(life.err_sp[w])) < 0.01
-    # The estimate is an estimate: it follows the loss (to 1% of thrust) over the window.
-    err = life.r["controller.thrust_loss_est"] - life.r["plant.thrust_loss"]
-    assert np.max(np.abs(err[w])) < 0.01
+    # The estimate is an estimate: it follows the loss within 0.01 from before the vehicle
+    # reaches tracking (the mission decides from it) to the 20% point.
+    assert life.est_settle < life.t_track
 
 
 def test_pd_sags_by_the_amount_its_gain_predicts(life_runs):
-    """PD alone, same flight as the adaptive laws (4x discharge, see there): its position
-    loop settles at ``e_z = m g (1/lambda - 1) / kp.z`` below its setpoint, lambda the true
-    effectiveness (the plant's output), and the sag reaches ~0.2 m at 20% loss.
+    """PD alone, same flight as the adaptive laws (4x discharge after 60 s, see there): its
+    position loop settles at ``e_z = m g (1/lambda - 1) / kp.z`` below its setpoint, lambda
+    the true effectiveness (the plant's output), and the sag reaches ~0.2 m at 20% loss.
 
     The formula is the static equilibrium of eq. (17) in hover; the only dynamic term is the
     velocity error kv.z e_v, with e_v ~ d(sag)/dt ~ 1-2 mm/s, i.e. (kv.z/kp.z) d(sag)/dt
@@ -314,17 +328,27 @@ def test_guidance_hides_the_slow_pd_sag_from_the_altitude(life_runs):
 
 
 def test_pid_holds_altitude_but_estimates_nothing(life_runs):
-    """PID, same flight (4x discharge): its integral absorbs the lost thrust (setpoint error
-    below 1 cm while the loss grows to 20%), but it is not an estimate: theta_hat and
-    thrust_loss_est stay exactly 0 throughout, so the mission cannot use it."""
+    """PID, same flight (4x discharge after 60 s): its integral absorbs the lost thrust
+    (setpoint and altitude errors below 1 cm while the loss grows to 20%), but it is not an
+    estimate: theta_hat and thrust_loss_est stay exactly 0 throughout, so the mission
+    cannot use it.
+
+    What is left is the ramp lag of an integral: with the lost thrust rising at dTheta/dt
+    the integral force can only follow with e_z = (dTheta/dt) / ki.z below the setpoint.
+    In the near-linear part at 4x discharge (from 10 s after the switch) the measured error
+    is asserted within 10% of that (the rate changes slowly; 10% covers the integral's own
+    lag to that change). At nominal discharge the lag is 4x smaller."""
     life = life_runs(1)
     _check_life_run(life)
-    w = life.window
+    w, r, t = life.window, life.r, life.r["time"]
     assert np.max(np.abs(life.err_sp[w])) < 0.01
     assert np.max(np.abs(life.err_ref[w])) < 0.01
-    assert np.all(life.r["controller.theta_hat"] == 0.0)
-    assert np.all(life.r["controller.thrust_loss_est"] == 0.0)
-    assert life.r["plant.thrust_loss"][w].max() >= 0.195
+    assert np.all(r["controller.theta_hat"] == 0.0)
+    assert np.all(r["controller.thrust_loss_est"] == 0.0)
+    assert r["plant.thrust_loss"][w].max() >= 0.195
+    lag = np.gradient(hover_lost_thrust(r["plant.thrust_loss"]), t) / CTRL["ki.z"]
+    ramp = w & (t >= LIFE_T_FAST + 10.0)
+    assert np.all(np.abs(life.err_sp[ramp] - lag[ramp]) <= 0.1 * lag[ramp])
 
 
 def test_altitude_error_table(life_runs):
@@ -332,11 +356,11 @@ def test_altitude_error_table(life_runs):
     issue is about is asserted: each adaptive law's setpoint error RMS is below a tenth of
     the PD's."""
     rows = {c: life_runs(c) for c in NAMES}
-    print("\n\nHover at z_traj through the battery life (discharge x4, window: tracking + "
-          f"{LIFE_SETTLE:.0f} s .. true loss 20%)")
+    print(f"\n\nHover at z_traj through the battery life (discharge x{LIFE_DISCHARGE:g} after "
+          f"{LIFE_T_FAST:.0f} s; window: tracking + {LIFE_SETTLE:.0f} s .. true loss 20%)")
     print(f"{'ctrl':6s} {'window s':>13s} {'loss':>11s} {'RMS z-z_ref':>12s} "
           f"{'max|z-z_ref|':>13s} {'RMS z-z_sp':>11s} {'max|z-z_sp|':>12s} "
-          f"{'max|est-loss|':>14s}")
+          f"{'max|est-loss|':>14s} {'t_conv':>7s}")
     rms = {}
     for c, life in rows.items():
         w, r = life.window, life.r
@@ -344,10 +368,12 @@ def test_altitude_error_table(life_runs):
         loss = r["plant.thrust_loss"][w]
         e_ref, e_sp = life.err_ref[w], life.err_sp[w]
         est_err = np.abs(r["controller.thrust_loss_est"][w] - loss).max()
+        t_conv = life.est_settle if c in ADAPTIVE else math.inf
         rms[c] = float(np.sqrt(np.mean(e_sp ** 2)))
         print(f"{NAMES[c]:6s} {t[0]:6.1f}-{t[-1]:6.1f} {loss[0]:.3f}-{loss[-1]:.3f} "
               f"{np.sqrt(np.mean(e_ref ** 2)) * 1e3:9.2f} mm {np.abs(e_ref).max() * 1e3:10.2f} mm "
-              f"{rms[c] * 1e3:8.2f} mm {np.abs(e_sp).max() * 1e3:9.2f} mm {est_err:14.4f}")
+              f"{rms[c] * 1e3:8.2f} mm {np.abs(e_sp).max() * 1e3:9.2f} mm {est_err:14.4f} "
+              f"{fmt(t_conv):>5s} s")
     for c in ADAPTIVE:
         assert rms[c] < 0.1 * rms[0]
 
@@ -458,9 +484,9 @@ def test_pmrac_estimate_after_sudden_drop_converges_as_predicted(transients):
     """PMRAC in hover, sudden 10% effectiveness drop at 30 s (applied as the equivalent
     force, see the module docs): |thrust_loss_est - true loss| < 0.01 from t_conv after the
     drop to the end (25 s later). t_conv is asserted within 25% of the linear model of the
-    estimation loop for the step of lost thrust (the model is exact for the matched force
-    step; the residual is the sampled implementation and the lost thrust (1 - lambda) T_c
-    growing with T_c, ~12% of the step)."""
+    estimation loop for the step of lost thrust (the model is exact for a step of a constant
+    lost thrust; the residual is the sampled implementation and the lost thrust
+    (1 - lambda) T_c growing with T_c during the transient, ~12% of the step)."""
     f = transients(4).fig
     pred = pmrac_settle_prediction(f["drop_step_n"],
                                    band_in_newtons(0.01, f["drop_theta_after"]))
