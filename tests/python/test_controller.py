@@ -44,7 +44,7 @@ import pytest
 from fmpy import read_model_description
 
 from quadsim.fmus import fmu_path
-from quadsim.runner import CoSimulation
+from quadsim.runner import CoSimulation, run
 
 H = 0.002
 ORDER = ["controller", "plant"]
@@ -163,7 +163,8 @@ def fmt(x, scale=1.0, digits=2):
 
 
 @pytest.mark.xfail(strict=True, reason="QuadController.xml declares trajectory max=2; the "
-                   "FMU refuses the hover code 3 through fmpy (fmi2SetInteger error)")
+                   "FMU refuses the hover code 3 through fmpy (fmi2SetInteger error). Once "
+                   "fixed, set HOVER = {'trajectory': 3} and drop this marker")
 def test_hover_trajectory_code_3_is_accepted_through_fmpy():
     with CoSimulation({"controller": fmu_path("QuadController"), "plant": fmu_path("QuadPlant")},
                       parameters={"controller": {"trajectory": 3, "mission_enabled": False}},
@@ -176,7 +177,7 @@ def test_hover_trajectory_code_3_is_accepted_through_fmpy():
 
 @pytest.mark.xfail(strict=True, reason="QuadPlant::parameters_changed (src/fmu/quad_plant.rs) "
                    "applies only battery.discharge_factor: thrust.extra_loss set mid-run is "
-                   "ignored")
+                   "ignored. Once fixed, set DROP_VIA = 'extra_loss' and drop this marker")
 def test_extra_loss_hook_takes_effect_mid_run():
     with CoSimulation({"controller": fmu_path("QuadController"), "plant": fmu_path("QuadPlant")},
                       parameters={"controller": {**HOVER, "mission_enabled": False},
@@ -525,7 +526,8 @@ def test_transient_table_pmrac_against_mrac_and_cmrac(transients):
     for c, f in figs.items():
         os_to = f"{f['to_overshoot'] * 100:8.1f}%" if c in ADAPTIVE else f"{'-':>9s}"
         os_dr = f"{f['drop_overshoot'] * 100:8.1f}%" if c in ADAPTIVE else f"{'-':>9s}"
-        print(f"{NAMES[c]:6s} | {f['to_peak_sp'] * 1e3:19.1f} mm {os_to} {fmt(f['to_settle']):>5s} s | "
+        print(f"{NAMES[c]:6s} | {f['to_peak_sp'] * 1e3:19.1f} mm {os_to} "
+              f"{fmt(f['to_settle']):>5s} s | "
               f"{f['drop_peak_ref'] * 1e3:15.1f} mm {f['drop_peak_sp'] * 1e3:8.1f} mm {os_dr} "
               f"{fmt(f['drop_settle']):>5s} s {fmt(f['drop_recover']):>7s} s")
     for key in ("to_overshoot", "drop_overshoot"):
@@ -560,8 +562,6 @@ def grid():
     def get(h: float, scheme: str) -> dict:
         key = (h, scheme)
         if key not in cache:
-            from quadsim.runner import run
-
             r = run({"controller": fmu_path("QuadController"), "plant": fmu_path("QuadPlant")},
                     GRID_T_END, h, GRID_REC, order=ORDER, scheme=scheme,
                     every=max(1, round(0.01 / h)),
@@ -631,8 +631,13 @@ def test_robustness_table(grid):
     for scheme in GRID_SCHEMES:
         for h in GRID_H:
             c = grid(h, scheme)
-            print(f"{scheme:12s} {h * 1e3:3.0f}ms {c['t_track']:7.2f}s {c['te_rms'] * 1e3:11.3f} mm "
+            print(f"{scheme:12s} {h * 1e3:3.0f}ms {c['t_track']:7.2f}s "
+                  f"{c['te_rms'] * 1e3:11.3f} mm "
                   f"{c['te_max'] * 1e3:10.3f} mm {c['te_max_tracking'] * 1e3:12.1f} mm "
                   f"{c['est_err']:14.5f} {fmt(c['t_conv']):>5s} s")
-    # Every cell ran and entered tracking.
-    assert all(math.isfinite(grid(h, s)["t_track"]) for s in GRID_SCHEMES for h in GRID_H)
+    # The mission sees the same flight at every step and coupling: tracking is entered at the
+    # same time to within 5 samples of the coarsest step (the guard is sampled at h).
+    t_ref = grid(0.001, "gauss-seidel")["t_track"]
+    for scheme in GRID_SCHEMES:
+        for h in GRID_H:
+            assert abs(grid(h, scheme)["t_track"] - t_ref) <= 5 * max(GRID_H)
