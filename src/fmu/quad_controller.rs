@@ -357,9 +357,19 @@ impl Model for QuadController {
         )
         .map_err(err)?;
         let p = Vector3::new(v.pos_x, v.pos_y, v.pos_z);
-        self.vars.dT_M = mission.dt_m_at(&p);
-        self.vars.mode = mission.automaton().mode().code();
-        self.vars.att_sp_w = 1.0;
+        let r = mission.trajectory().sample(mission.automaton().t_gen()).p;
+        let v = &mut self.vars;
+        v.dT_M = mission.dt_m_at(&p);
+        v.mode = mission.automaton().mode().code();
+        v.t_gen = mission.automaton().t_gen();
+        (v.att_sp_w, v.att_sp_x, v.att_sp_y, v.att_sp_z) = (1.0, 0.0, 0.0, 0.0);
+        // Before the first step the setpoint is where the vehicle is, at rest.
+        (v.sp_pos_x, v.sp_pos_y, v.sp_pos_z) = (p.x, p.y, p.z);
+        (v.ref_pos_x, v.ref_pos_y, v.ref_pos_z) = (r.x, r.y, r.z);
+        v.tracking_error = (p - r).norm();
+        v.mission_status = mission.automaton().status().code();
+        v.theta_hat = position.theta_hat();
+        v.thrust_loss_est = position.thrust_loss_est();
         self.inner = Some(Loop {
             mission,
             position,

@@ -16,22 +16,12 @@ What is tested, on the co-simulated closed loop (the runner of ``quadsim.runner`
 ``pytest -s`` prints the tables (altitude error per controller, transients per adaptive law,
 robustness grid).
 
-Two workarounds, each pinned by a strict xfail test so that the fix is noticed:
-
-- **Hover reference.** The controller's ``trajectory = 3`` (hover over the pad) is refused
-  through fmpy: ``modelDescription/QuadController.xml`` declares ``max="2"`` for it, so
-  fmi2SetInteger rejects 3. The hover is flown as a circle of radius 1 mm around the pad at
-  1e-4 m/s (the reference moves less than 1 mm; :func:`test_hover_substitute_holds_a_point`
-  checks it). Switch :data:`HOVER` to ``{"trajectory": 3}`` once the description is fixed.
-- **Sudden effectiveness drop.** Setting the plant's tunable ``thrust.extra_loss`` during the
-  run has no effect (``QuadPlant::parameters_changed`` applies only the discharge factor).
-  The drop is applied as the equivalent downward force ``f_e = m g e / (1 - e)``: in hover
-  the adaptive laws see the same matched uncertainty along the thrust direction, and at the
-  new equilibrium the lost thrust is exactly the one of ``lambda -> (1 - e) lambda``
-  (T_c = m g / ((1 - e) lambda)); only the first instant differs (the force deficit starts
-  at m g e / (1 - e), the multiplicative one at m g e and grows to it), which makes the
-  transient a little harsher. The truth the estimate is compared with is then
-  ``1 - (1 - thrust_loss) (1 - e)``. Set :data:`DROP_VIA` to ``"extra_loss"`` once fixed.
+The hover is the controller's ``trajectory = 3`` (hold the point above the pad at z_traj,
+the endurance test); the sudden drop is the plant's tunable ``thrust.extra_loss`` set
+mid-run (lambda -> (1 - e) lambda). An earlier version of this file flew the hover as a
+1 mm circle and the drop as an equivalent force, because the description refused code 3
+and the plant ignored the tunable after initialization; both are fixed, and the two tests
+that pinned them now guard them.
 """
 
 from __future__ import annotations
@@ -72,17 +62,11 @@ MG = M * G
 Z_TRAJ = CTRL["z_traj"]
 assert (PLANT["mass"], PLANT["g"]) == (M, G), "controller and plant defaults must agree"
 
-#: Hover over the pad at z_traj (see the module docs: trajectory = 3 is refused through fmpy).
-HOVER = {
-    "trajectory": 0,
-    "circle.center.x": CTRL["pad.x"],
-    "circle.center.y": CTRL["pad.y"],
-    "circle.radius": 1e-3,
-    "v_traj": 1e-4,
-}
+#: Hover over the pad at z_traj (the controller's trajectory 3, the endurance test).
+HOVER = {"trajectory": 3}
 
 #: How the sudden effectiveness drop is applied (see the module docs).
-DROP_VIA = "force"
+DROP_VIA = "extra_loss"
 DROP = 0.10
 
 
@@ -162,9 +146,6 @@ def fmt(x, scale=1.0, digits=2):
 # --------------------------------------------------------------------------------------
 
 
-@pytest.mark.xfail(strict=True, reason="QuadController.xml declares trajectory max=2; the "
-                   "FMU refuses the hover code 3 through fmpy (fmi2SetInteger error). Once "
-                   "fixed, set HOVER = {'trajectory': 3} and drop this marker")
 def test_hover_trajectory_code_3_is_accepted_through_fmpy():
     with CoSimulation({"controller": fmu_path("QuadController"), "plant": fmu_path("QuadPlant")},
                       parameters={"controller": {"trajectory": 3, "mission_enabled": False}},
@@ -175,9 +156,6 @@ def test_hover_trajectory_code_3_is_accepted_through_fmpy():
         assert c.get("ref.pos.z") == Z_TRAJ
 
 
-@pytest.mark.xfail(strict=True, reason="QuadPlant::parameters_changed (src/fmu/quad_plant.rs) "
-                   "applies only battery.discharge_factor: thrust.extra_loss set mid-run is "
-                   "ignored. Once fixed, set DROP_VIA = 'extra_loss' and drop this marker")
 def test_extra_loss_hook_takes_effect_mid_run():
     with CoSimulation({"controller": fmu_path("QuadController"), "plant": fmu_path("QuadPlant")},
                       parameters={"controller": {**HOVER, "mission_enabled": False},
@@ -452,10 +430,9 @@ def transients():
     return get
 
 
-def test_hover_substitute_holds_a_point(transients):
-    """The hover reference (see :data:`HOVER`) stays within 1.5 mm of the point above the
-    pad at z_traj for the whole flight (from the first step: before it the controller's
-    reference outputs still read 0)."""
+def test_hover_reference_holds_the_point(transients):
+    """The hover reference (:data:`HOVER`) is the point above the pad at z_traj for the
+    whole flight (within 1.5 mm, the bound of the earlier circle substitute)."""
     tr = transients(4)
     for r in (tr.a, tr.b):
         s = slice(1, None) if r is tr.a else slice(None)
