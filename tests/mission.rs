@@ -1,0 +1,580 @@
+//! Mission-level integration tests on the native master (QuadController + QuadPlant,
+//! equal names, Gauss-Seidel, controller first, h = 2 ms, Table 1 parameters, the
+//! endurance-test calibration that fmu_build ships): consecutive missions on a circle and a
+//! lawnmower, the robustness of section 6 (faster discharge), and the thrust-loss return
+//! policy against the voltage policy over discharge factors and R0 noise seeds.
+//!
+//! `cargo test --release --test mission -- --nocapture` prints the measured figures and
+//! the tables (Markdown).
+
+mod common;
+
+use common::*;
+use quadfmu::mission::automaton::{is_allowed_edge, Mode};
+
+/// Mode changes per battery cycle: the nominal cycle -1 -> 0 -> 1 -> 2 -> 3 -> 4 -> -1 has
+/// 6; allowed on top, one fall-back from tracking to the approach and back (1 -> 0 -> 1, the
+/// transient right after entering tracking). More would be chattering.
+const MAX_SWITCHES_PER_CYCLE: usize = 8;
+
+/// |thrust_loss_est - thrust_loss| while tracking.
+const EST_ERROR_TRACKING: f64 = 0.01;
+
+fn r(x: f64, digits: i32) -> f64 {
+    let s = 10f64.powi(digits);
+    (x * s).round() / s
+}
+
+#[test]
+fn the_edges_written_down_are_the_automatons() {
+    for a in -1..=4 {
+        for b in -1..=4 {
+            let code = is_allowed_edge(Mode::from_code(a).unwrap(), Mode::from_code(b).unwrap());
+            assert_eq!(is_edge(a, b), code, "edge ({a}, {b})");
+        }
+    }
+}
+
+/// The checks of the consecutive-missions figures on one trajectory.
+fn consecutive_missions(trajectory: i32, name: &str) {
+    let t0 = std::time::Instant::now();
+    let run = fly(&Setup::mission(trajectory).stop(Stop::Resumes { n: 3, settle: 20.0 }));
+    println!(
+        "{name}: {} steps ({:.0} s) in {:.2?}; {}",
+        run.steps,
+        run.steps as f64 * H,
+        t0.elapsed(),
+        run.why
+    );
+    let last = run.last;
+    // Three consecutive returns, landings on the pad and recharges; the mission goes on.
+    let landings = run.landings();
+    let takeoffs = run.takeoffs();
+    assert!(last.return_count >= 3 && last.charge_count >= 3, "{last:?}");
+    assert!(landings.len() >= 3 && takeoffs.len() >= 3);
+    assert!(run.aborted_takeoffs.is_empty());
+    assert_eq!(last.status, 0);
+    for (n, (l, t)) in landings.iter().zip(&takeoffs).enumerate() {
+        let a = l.after;
+        assert!(l.from() == 3 && !a.emergency, "nominal landing: {a:?}");
+        assert!(a.pad_distance() <= R_T_PAD, "{a:?}");
+        assert!(a.loss < DT_CRIT && a.est < DT_CRIT, "{a:?}");
+        assert!(t.after.t > a.t && t.after.charge_count == n as i32 + 1);
+        // The estimate resets on the recharge (the take-off starts from theta_init = 0).
+        assert!(a.est > 0.15 && t.after.est < 0.01, "{a:?} {:?}", t.after);
+        println!(
+            "  landing {}: t = {:.1} s, {:.2} cm from the pad, true loss {:.4}, estimate {:.4}, \
+             SOE {:.3}; estimate at the take-off {:.4}",
+            n + 1,
+            a.t,
+            a.pad_distance() * 100.0,
+            a.loss,
+            a.est,
+            a.soe,
+            t.after.est
+        );
+    }
+    // Never depleted in flight, never crashed.
+    assert!(run.min_soe_airborne > 0.0 && run.depleted_airborne_steps == 0);
+    assert!(
+        !last.crashed && run.plant_alarms.is_empty(),
+        "{:?}",
+        run.plant_alarms
+    );
+    // t_gen: +h in every step of q = 1, constant in every other step.
+    assert_eq!(run.t_gen_moved_outside_tracking, 0);
+    assert_eq!(run.t_gen_stalled_in_tracking, 0);
+    // Resume where the trajectory was left.
+    let pairs = run.interruption_resume_pairs();
+    assert!(pairs.len() >= 3);
+    for (i, e) in &pairs {
+        let (ia, ea) = (i.after, e.after);
+        assert!(
+            dist(&ea.r, &ia.r) < 1e-9,
+            "p_r at the resume is p_r at the interruption"
+        );
+        assert!((ea.t_gen - H - ia.t_gen).abs() < 1e-9);
+        let from_left = dist(&ea.r, &i.before.p);
+        assert!(
+            from_left <= R_M,
+            "resume point {from_left} m from the interruption"
+        );
+        assert!(ea.tracking_error <= R_M + 1e-12);
+        println!(
+            "  left at t = {:.1} s (t_gen {:.2} s, |p - p_r| {:.2} mm), resumed at t = {:.1} s \
+             from q = {}: |p_r(resume) - p(interruption)| {:.2} mm, |p(resume) - \
+             p(interruption)| {:.1} mm",
+            ia.t,
+            ia.t_gen,
+            dist(&i.before.p, &ia.r) * 1e3,
+            ea.t,
+            e.from(),
+            from_left * 1e3,
+            dist(&e.before.p, &i.before.p) * 1e3
+        );
+    }
+    // Only edges of the automaton; j changes alone only while landing.
+    for s in &run.switches {
+        assert!(
+            is_edge(s.from(), s.to()),
+            "({}, {}) at {}",
+            s.from(),
+            s.to(),
+            s.after.t
+        );
+        if s.from() == s.to() {
+            assert_eq!(s.from(), 3);
+        }
+    }
+    // Few switches per battery cycle.
+    let bounds: Vec<f64> = std::iter::once(0.0)
+        .chain(takeoffs.iter().map(|s| s.after.t))
+        .collect();
+    let counts: Vec<usize> = bounds
+        .windows(2)
+        .map(|w| {
+            run.mode_changes()
+                .filter(|s| s.after.t > w[0] && s.after.t <= w[1])
+                .count()
+        })
+        .collect();
+    println!("  mode changes per battery cycle {counts:?} (bound {MAX_SWITCHES_PER_CYCLE})");
+    assert!(counts.len() >= 3);
+    assert!(counts
+        .iter()
+        .all(|&c| (6..=MAX_SWITCHES_PER_CYCLE).contains(&c)));
+    // The estimate follows the true loss while tracking.
+    let (e, at) = run.max_est_error_tracking;
+    println!(
+        "  max |est - true| in tracking {e:.4} (at t = {at:.1} s); max tracking error {:.4} m; \
+         smallest SOE in flight {:.3}; flight time per cycle {:?} s",
+        run.max_tracking_error,
+        run.min_soe_airborne,
+        run.cycle_flight_times()
+            .iter()
+            .map(|t| r(*t, 1))
+            .collect::<Vec<_>>()
+    );
+    assert!(e < EST_ERROR_TRACKING);
+}
+
+#[test]
+fn consecutive_missions_on_a_circle() {
+    consecutive_missions(0, "circle");
+}
+
+#[test]
+fn consecutive_missions_on_a_lawnmower() {
+    consecutive_missions(1, "lawnmower");
+}
+
+/// How the first battery cycle with a faster discharge ended.
+#[derive(Debug, Clone)]
+struct Outcome {
+    factor: f64,
+    /// First landing: planar distance to the pad, true loss, estimate, j.
+    landing: Option<(f64, f64, f64, bool)>,
+    /// Where j was raised: mode before and after, planar distance to the pad, true loss.
+    emergency_at: Option<(i32, i32, f64, f64, [f64; 3])>,
+    /// Planar distance between where j was raised and the touchdown.
+    emergency_drift: Option<f64>,
+    status: i32,
+    charges: i32,
+    crashed: bool,
+    min_soe_airborne: f64,
+    depleted_steps: u64,
+    run: Run,
+}
+
+impl Outcome {
+    /// A nominal landing on the pad: j = 0, within r_t, recharged, no crash, no depletion.
+    fn nominal_on_pad(&self) -> bool {
+        matches!(self.landing, Some((d, _, _, false)) if d <= R_T_PAD)
+            && self.charges >= 1
+            && !self.crashed
+            && self.depleted_steps == 0
+    }
+
+    fn class(&self) -> &'static str {
+        if self.crashed {
+            "crash"
+        } else if self.nominal_on_pad() {
+            "pad"
+        } else if self.status == 2 {
+            "emergency in place"
+        } else if self.landing.is_some_and(|l| l.3) && self.charges >= 1 {
+            "emergency over the pad"
+        } else {
+            "other"
+        }
+    }
+}
+
+fn first_cycle(trajectory: i32, factor: f64, extra: &[(&str, quadfmu::cosim::Value)]) -> Outcome {
+    let mut setup = Setup::mission(trajectory)
+        .plant("battery.discharge_factor", factor)
+        .stop(Stop::Landings { n: 1, settle: 15.0 })
+        .t_max(1500.0);
+    for (k, v) in extra {
+        setup = setup.controller(k, v.clone());
+    }
+    let run = fly(&setup);
+    let landing = run.landings().first().map(|s| {
+        (
+            s.after.pad_distance(),
+            s.after.loss,
+            s.after.est,
+            s.after.emergency,
+        )
+    });
+    let jrise = run
+        .switches
+        .iter()
+        .find(|s| s.after.emergency && !s.before.emergency)
+        .copied();
+    let emergency_at = jrise.map(|s| {
+        (
+            s.from(),
+            s.to(),
+            s.after.pad_distance(),
+            s.after.loss,
+            s.after.p,
+        )
+    });
+    let emergency_drift = jrise.and_then(|j| {
+        run.landings()
+            .first()
+            .map(|l| (l.after.p[0] - j.after.p[0]).hypot(l.after.p[1] - j.after.p[1]))
+    });
+    Outcome {
+        factor,
+        landing,
+        emergency_at,
+        emergency_drift,
+        status: run.last.status,
+        charges: run.last.charge_count,
+        crashed: run.last.crashed,
+        min_soe_airborne: run.min_soe_airborne,
+        depleted_steps: run.depleted_airborne_steps,
+        run,
+    }
+}
+
+fn print_outcomes(title: &str, outs: &[Outcome]) {
+    println!("\n{title}\n");
+    println!(
+        "| factor | outcome | landing: distance to pad (m) | true loss | estimate | j raised \
+         (edge, distance to pad, true loss) | status | recharges | min SOE in flight |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for o in outs {
+        let (d, l, e) = o
+            .landing
+            .map(|(d, l, e, _)| (format!("{d:.3}"), format!("{l:.3}"), format!("{e:.3}")))
+            .unwrap_or_default();
+        let j = o
+            .emergency_at
+            .map(|(a, b, d, l, _)| format!("({a},{b}), {d:.2} m, {l:.3}"))
+            .unwrap_or_else(|| "-".into());
+        println!(
+            "| {:.1} | {} | {d} | {l} | {e} | {j} | {} | {} | {:.3} |",
+            o.factor,
+            o.class(),
+            o.status,
+            o.charges,
+            o.min_soe_airborne
+        );
+    }
+}
+
+#[test]
+fn discharge_factor_sweep() {
+    // Lawnmower (the paper's Fig. 8), first battery cycle, factors 1.0 to 3.0.
+    let outs: Vec<Outcome> = (0..=20)
+        .map(|k| first_cycle(1, 1.0 + 0.1 * k as f64, &[]))
+        .collect();
+    print_outcomes(
+        "Discharge-factor sweep, lawnmower, thrust-loss policy, first battery cycle",
+        &outs,
+    );
+    let largest = outs
+        .iter()
+        .take_while(|o| o.nominal_on_pad())
+        .last()
+        .map(|o| o.factor);
+    println!(
+        "\nlargest discharge factor of the sweep up to which every factor lands on the pad: \
+         {largest:?} (the paper: about 1.7)"
+    );
+    let at = |f: f64| outs.iter().find(|o| (o.factor - f).abs() < 1e-9).unwrap();
+    // 1.7 lands on the pad, with a loss below dT_crit.
+    assert!(at(1.7).nominal_on_pad(), "{:?}", at(1.7).landing);
+    // So does every factor up to 3 with this plant: the return is decided on the measured
+    // loss, which reaches dT_M at the same state of charge whatever the discharge rate, and
+    // the flight back and the descent (~12-17 s) are too short for even a 3x faster
+    // discharge to push the loss from dT_M to dT_crit.
+    for o in &outs {
+        assert!(o.nominal_on_pad(), "factor {}: {}", o.factor, o.class());
+        let (_, loss, _, _) = o.landing.unwrap();
+        assert!(loss < DT_CRIT - DELTA_CRIT);
+    }
+    // A faster discharge leaves less margin: the landing SOE falls with the factor.
+    let soe_at_landing = |o: &Outcome| o.run.landings()[0].after.soe;
+    assert!(soe_at_landing(at(3.0)) < soe_at_landing(at(1.0)) - 0.03);
+}
+
+#[test]
+fn much_faster_discharge_takes_the_emergency_path() {
+    // Beyond the sweep: where the thrust-loss policy stops landing nominally on the pad.
+    let mut outs = Vec::new();
+    for traj in [0, 1] {
+        let o: Vec<Outcome> = (0..=24)
+            .map(|k| first_cycle(traj, 4.0 + 0.5 * k as f64, &[]))
+            .collect();
+        print_outcomes(
+            &format!(
+                "Much faster discharge, {}, thrust-loss policy, first battery cycle",
+                ["circle", "lawnmower"][traj as usize]
+            ),
+            &o,
+        );
+        let first_off = o.iter().find(|o| !o.nominal_on_pad()).map(|o| o.factor);
+        let first_crash = o.iter().find(|o| o.crashed).map(|o| o.factor);
+        let first_status2 = o.iter().find(|o| o.status == 2).map(|o| o.factor);
+        println!(
+            "\nfirst factor without a nominal landing on the pad {first_off:?}, first crash \
+             {first_crash:?}, first emergency landing off the pad (status 2) {first_status2:?}"
+        );
+        outs.extend(o);
+    }
+    // The emergency path is taken: j is raised for the fastest discharges, ...
+    assert!(outs.iter().any(|o| o.emergency_at.is_some()));
+    for o in &outs {
+        // ... never is the battery depleted in flight, ...
+        assert!(
+            o.depleted_steps == 0 && o.min_soe_airborne > 0.0,
+            "factor {}",
+            o.factor
+        );
+        // ... j is raised only when the estimate the automaton saw reached dT_crit, and any
+        // touchdown with the estimate at or above dT_crit is an emergency landing, ...
+        for s in o
+            .run
+            .switches
+            .iter()
+            .filter(|s| s.after.emergency && !s.before.emergency)
+        {
+            assert!(
+                s.before.est >= DT_CRIT,
+                "factor {}: j at {}",
+                o.factor,
+                s.before.est
+            );
+        }
+        if let Some((_, _, est, j)) = o.landing {
+            assert!(
+                est < DT_CRIT || j,
+                "factor {}: estimate {est} without j",
+                o.factor
+            );
+        }
+        // ... and an emergency landing lands in place: straight down from where j was
+        // raised (the landing approach stops there).
+        if let (Some(drift), Some((_, _, _, true))) = (o.emergency_drift, o.landing) {
+            assert!(drift < 0.3, "factor {}: drifted {drift} m", o.factor);
+        }
+        // An emergency landing off the pad ends the mission (status 2), one over the pad
+        // recharges and goes on.
+        if let Some((d, _, _, true)) = o.landing {
+            if d > R_T_PAD {
+                assert_eq!(o.status, 2, "factor {}", o.factor);
+                assert_eq!(o.charges, 0);
+            }
+        }
+    }
+}
+
+/// One case of the policy comparison.
+struct PolicyCase {
+    policy: i32,
+    factor: f64,
+    seed: i32,
+    run: Run,
+}
+
+impl PolicyCase {
+    /// Every landing on the pad and recharged, no crash, no depletion in flight, the
+    /// mission still running (j may have been raised over the pad).
+    fn success(&self) -> bool {
+        let r = &self.run;
+        !r.landings.is_empty()
+            && r.landings.iter().all(|l| l.after.pad_distance() <= R_T_PAD)
+            && r.last.charge_count as usize >= r.landings.len()
+            && !r.last.crashed
+            && r.depleted_airborne_steps == 0
+            && r.last.status == 0
+    }
+}
+
+#[test]
+fn thrust_loss_policy_against_voltage_policy() {
+    const FACTORS: [f64; 6] = [1.0, 1.3, 1.7, 2.0, 2.5, 3.0];
+    const SEEDS: [i32; 3] = [1, 2, 3];
+    // Ten times the default R0 diffusion, so that the seeds matter.
+    const R0_SIGMA: f64 = 1e-3;
+    // After the first landing: the recharge (10 s), the take-off and, if the take-off is
+    // aborted, a second recharge.
+    const SETTLE: f64 = 30.0;
+    let mut cases = Vec::new();
+    for policy in [0, 1] {
+        for factor in FACTORS {
+            for seed in SEEDS {
+                let run = fly(&Setup::mission(1)
+                    .controller("return_policy", policy)
+                    .plant("battery.discharge_factor", factor)
+                    .plant("battery.seed", seed)
+                    .plant("battery.r0_sigma", R0_SIGMA)
+                    .stop(Stop::Landings {
+                        n: 1,
+                        settle: SETTLE,
+                    })
+                    .t_max(1200.0));
+                cases.push(PolicyCase {
+                    policy,
+                    factor,
+                    seed,
+                    run,
+                });
+            }
+        }
+    }
+    println!(
+        "\nReturn policies, lawnmower, first battery cycle and the take-off after the \
+         recharge, battery.r0_sigma = {R0_SIGMA} \
+         (default 1e-4); thrust_loss = the paper (dT_M of eq. 44, dT_crit), voltage = \
+         voltage_return 14.0 V / voltage_critical 13.2 V (defaults)\n"
+    );
+    println!(
+        "| policy | discharge factor | seed | success | landings (pad / emergency) | true loss at \
+         landings | SOE at landings | flight time per cycle (s) | aborted take-offs |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for c in &cases {
+        let r = &c.run;
+        let losses: Vec<String> = r
+            .landings
+            .iter()
+            .map(|l| format!("{:.3}", l.after.loss))
+            .collect();
+        let soes: Vec<String> = r
+            .landings
+            .iter()
+            .map(|l| format!("{:.3}", l.after.soe))
+            .collect();
+        let times: Vec<String> = r
+            .cycle_flight_times()
+            .iter()
+            .map(|t| format!("{t:.1}"))
+            .collect();
+        let emerg = r.landings.iter().filter(|l| l.after.emergency).count();
+        println!(
+            "| {} | {:.1} | {} | {} | {} / {} | {} | {} | {} | {} |",
+            ["thrust_loss", "voltage"][c.policy as usize],
+            c.factor,
+            c.seed,
+            if c.success() { "yes" } else { "no" },
+            r.landings.len() - emerg,
+            emerg,
+            losses.join(", "),
+            soes.join(", "),
+            times.join(", "),
+            r.aborted_takeoffs.len()
+        );
+    }
+    let tl: Vec<&PolicyCase> = cases.iter().filter(|c| c.policy == 0).collect();
+    let volt: Vec<&PolicyCase> = cases.iter().filter(|c| c.policy == 1).collect();
+    // The thrust-loss policy succeeds in every case: a nominal landing on the pad, below
+    // dT_crit, recharged, a take-off, no crash, no depletion, no aborted take-off.
+    for c in &tl {
+        assert!(
+            c.success(),
+            "thrust_loss, factor {}, seed {}",
+            c.factor,
+            c.seed
+        );
+        assert_eq!(c.run.landings.len(), 1);
+        assert_eq!(c.run.takeoffs().len(), 1);
+        assert!(c.run.aborted_takeoffs.is_empty());
+        assert!(c
+            .run
+            .landings
+            .iter()
+            .all(|l| l.after.loss < DT_CRIT && !l.after.emergency));
+    }
+    // It decides on the thrust loss itself: the R0 noise hardly moves the loss at which it
+    // lands (spread over the seeds < 0.01 at every factor).
+    for f in FACTORS {
+        let l: Vec<f64> = tl
+            .iter()
+            .filter(|c| c.factor == f)
+            .map(|c| c.run.landings[0].after.loss)
+            .collect();
+        let spread =
+            l.iter().cloned().fold(f64::MIN, f64::max) - l.iter().cloned().fold(f64::MAX, f64::min);
+        assert!(spread < 0.01, "factor {f}: {l:?}");
+    }
+    // At nominal discharge it flies the first cycle longer than the voltage policy for
+    // every seed (the voltage sags with R0 and triggers early).
+    for seed in SEEDS {
+        let t = |v: &Vec<&PolicyCase>| {
+            v.iter()
+                .find(|c| c.factor == 1.0 && c.seed == seed)
+                .unwrap()
+                .run
+                .cycle_flight_times()[0]
+        };
+        assert!(t(&tl) > t(&volt), "seed {seed}: {} vs {}", t(&tl), t(&volt));
+    }
+    // The voltage policy also brings the vehicle back to the pad at every factor (it never
+    // crashes or depletes the battery), ...
+    for c in &volt {
+        assert!(!c.run.last.crashed && c.run.depleted_airborne_steps == 0);
+        assert!(c
+            .run
+            .landings
+            .iter()
+            .all(|l| l.after.pad_distance() <= R_T_PAD));
+    }
+    // ... but see `voltage_policy_takes_off_after_a_recharge` for its aborted take-offs.
+    let aborted: usize = volt.iter().map(|c| c.run.aborted_takeoffs.len()).sum();
+    println!(
+        "\nvoltage policy: {aborted} aborted take-offs (4 -> -1 -> 4 on the pad) in {} runs",
+        volt.len()
+    );
+}
+
+/// Known bug (reported): with the voltage policy the automaton's filtered voltage is not
+/// reset by a recharge, and take-off after a recharge needs no battery condition
+/// (`ready` is always true), so the first step of the take-off still sees the low voltage
+/// of the depleted pack, "returns" (return_count + 1) and disarms on the pad; the vehicle
+/// waits for a second 10 s charge. Seen at discharge factors >= 1.9 with the default R0
+/// noise (landing with a resting voltage below voltage_return).
+#[test]
+#[ignore = "known bug: stale filtered voltage after a recharge (src/mission/automaton.rs)"]
+fn voltage_policy_takes_off_after_a_recharge() {
+    let run = fly(&Setup::mission(1)
+        .controller("return_policy", 1)
+        .plant("battery.discharge_factor", 2.0)
+        .stop(Stop::Landings { n: 2, settle: 15.0 })
+        .t_max(1000.0));
+    assert_eq!(run.landings.len(), 2);
+    assert!(
+        run.aborted_takeoffs.is_empty(),
+        "aborted take-offs at {:?}",
+        run.aborted_takeoffs
+            .iter()
+            .map(|s| s.after.t)
+            .collect::<Vec<_>>()
+    );
+    assert_eq!(run.last.return_count as usize, run.landings.len());
+}

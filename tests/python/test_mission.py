@@ -1,0 +1,427 @@
+"""Mission-level tests of QuadController.fmu + QuadPlant.fmu through fmpy (issue 4).
+
+Two long missions, a circle and a lawnmower (Table 1 parameters, nominal discharge, h = 2 ms,
+Gauss-Seidel with the controller first, the shipped calibration), each flown until the
+vehicle has resumed the trajectory after its third recharge; every test of the long
+missions reads the same module-scoped run. Short runs check faster discharges and the
+Python route of the endurance-test calibration.
+
+What is observed and how:
+
+- every communication step, a callback reads ``mode`` and ``emergency`` with raw FMI calls;
+  at every change it takes a snapshot (time, step index, t_gen, p_r(t_gen), position,
+  true and estimated loss, SOE, ...): the transitions of the automaton, exactly;
+- every 25 steps (50 ms) the runner records :data:`RECORD` (a table).
+
+The mission manager's output ``t_gen`` is the generalized time after the step's advance,
+``ref.pos.*`` is p_r at the t_gen the step used (before its advance), and the guards see the
+plant outputs of the previous step; the tests compare accordingly.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import math
+import time
+import zipfile
+from dataclasses import dataclass, field
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+
+from quadsim.fmus import fmu_path
+from quadsim.runner import CoSimulation, FmuError
+
+H = 0.002
+EVERY = 25
+
+#: Table 1 of the paper (and eps_z); the controller's start values must be these.
+TABLE1 = {"dT_M_max": 0.20, "delta_M": 0.05, "dT_crit": 0.35, "delta_crit": 0.03,
+          "K_eps": 0.5, "v_traj": 0.5, "v_M": 0.8, "z_traj": -1.5, "r_m": 0.15,
+          "r_t": 0.25, "h_a": 0.05, "R_m": 0.07, "R_t": 0.13, "eps_z": 0.1}
+
+#: The edges of the automaton, written down from the module documentation of
+#: src/mission/automaton.rs (ALLOWED_EDGES and TAKEOFF_EDGE): the mission macro-mode
+#: {-1, 0, 1} goes to any landing mode {2, 3, 4}; -1 -> 0, -1 -> 1, 0 -> 1, 1 -> 0 inside it;
+#: 2 -> 3, 2 -> 4, 3 -> 2, 3 -> 4 and 3 -> 3 (a change of j while landing) in the landing
+#: macro-mode; 2 and 3 back to 0 or 1 (resume); 4 -> -1 (take-off after a recharge). Not
+#: edges: 0 -> -1 (Guard(0,-1) is empty), 4 -> {0, 1, 2, 3} (motors off), 2/3 -> -1.
+EDGES = {(-1, 0), (-1, 1), (0, 1), (1, 0),
+         (-1, 2), (-1, 3), (-1, 4), (0, 2), (0, 3), (0, 4), (1, 2), (1, 3), (1, 4),
+         (2, 3), (2, 4), (3, 2), (3, 4), (3, 3),
+         (2, 0), (2, 1), (3, 0), (3, 1),
+         (4, -1)}
+
+#: Mode changes per battery cycle: the nominal cycle is -1 -> 0 -> 1 -> 2 -> 3 -> 4 -> -1
+#: (6); allowed on top, one fall-back from tracking to the approach and back (1 -> 0 -> 1,
+#: the transient at the entry into tracking). More is chattering.
+MAX_SWITCHES_PER_CYCLE = 8
+
+#: |thrust_loss_est - thrust_loss| while tracking (q = 1).
+EST_ERROR_TRACKING = 0.01
+
+RECORD = [
+    "plant.pos.x", "plant.pos.y", "plant.pos.z", "plant.thrust_loss", "plant.battery.soe",
+    "plant.on_ground", "plant.crashed", "plant.charge_complete", "plant.charge_count",
+    "controller.mode", "controller.emergency", "controller.t_gen",
+    "controller.thrust_loss_est", "controller.dT_M", "controller.ref.pos.x",
+    "controller.ref.pos.y", "controller.ref.pos.z", "controller.tracking_error",
+    "controller.mission_status", "controller.return_count", "controller.armed",
+]
+
+SNAP_CONTROLLER = ["t_gen", "ref.pos.x", "ref.pos.y", "ref.pos.z", "thrust_loss_est", "dT_M",
+                   "tracking_error", "mission_status", "return_count", "armed"]
+SNAP_PLANT = ["pos.x", "pos.y", "pos.z", "thrust_loss", "battery.soe", "on_ground",
+              "crashed", "charge_complete", "charge_count"]
+
+
+def start_values(name: str) -> dict:
+    md = read_model_description(str(fmu_path(name)))
+    return {v.name: v.start for v in md.modelVariables}
+
+
+@dataclass
+class Switch:
+    """A change of mode or of j between step k-1 and step k, with the state after step k."""
+
+    k: int
+    frm: int
+    to: int
+    j_from: bool
+    j_to: bool
+    s: dict
+
+    @property
+    def t(self):
+        return self.s["time"]
+
+    def p(self):
+        return np.array([self.s["pos.x"], self.s["pos.y"], self.s["pos.z"]])
+
+    def r(self):
+        return np.array([self.s["ref.pos.x"], self.s["ref.pos.y"], self.s["ref.pos.z"]])
+
+    def pad_distance(self):
+        return math.hypot(self.s["pos.x"], self.s["pos.y"])
+
+
+class Watch:
+    """The per-step callback: reads mode and j with raw FMI calls; snapshots at changes."""
+
+    def __init__(self, sim: CoSimulation):
+        self.c, self.p = sim.units["controller"], sim.units["plant"]
+        sl = self.c.slave
+        self._get_int, self._get_bool = sl.dll.fmi2GetInteger, sl.dll.fmi2GetBoolean
+        self._comp = sl.component
+        self._vr_mode = (ctypes.c_uint * 1)(self.c.vr("mode"))
+        self._vr_j = (ctypes.c_uint * 1)(self.c.vr("emergency"))
+        self._mode = (ctypes.c_int * 1)()
+        self._j = (ctypes.c_int * 1)()
+        self.k = 0
+        self.mode, self.j = self._read()
+        self.switches: list[Switch] = []
+        self.resumes_after_recharge = 0
+        self._after_recharge = False
+        self.t_first_stop = None
+
+    def _read(self):
+        self._get_int(self._comp, self._vr_mode, 1, self._mode)
+        self._get_bool(self._comp, self._vr_j, 1, self._j)
+        return self._mode[0], bool(self._j[0])
+
+    def snapshot(self, t):
+        s = {"time": t}
+        for n in SNAP_CONTROLLER:
+            s[n] = self.c.get(n)
+        for n in SNAP_PLANT:
+            s[n] = self.p.get(n)
+        return s
+
+    def __call__(self, sim):
+        self.k += 1
+        mode, j = self._read()
+        if mode != self.mode or j != self.j:
+            sw = Switch(self.k, self.mode, mode, self.j, j, self.snapshot(sim.time))
+            self.switches.append(sw)
+            if sw.frm == 4 and sw.to == -1:
+                self._after_recharge = True
+            if sw.to == 1 and self._after_recharge:
+                self._after_recharge = False
+                self.resumes_after_recharge += 1
+            self.mode, self.j = mode, j
+
+
+@dataclass
+class Mission:
+    table: dict
+    switches: list
+    steps: int
+    wall: float
+    params: dict = field(default_factory=dict)
+
+    def col(self, name):
+        return self.table[name]
+
+    def mode_changes(self):
+        return [s for s in self.switches if s.frm != s.to]
+
+    def landings(self):
+        return [s for s in self.switches if s.to == 4 and s.frm != 4]
+
+    def takeoffs(self):
+        return [s for s in self.switches if s.frm == 4 and s.to == -1]
+
+    def interruption_resume_pairs(self):
+        entries = [s for s in self.switches if s.to == 1 and s.frm != 1]
+        pairs = []
+        for i in (s for s in self.switches if s.frm == 1 and s.to >= 2):
+            later = [e for e in entries if e.k > i.k]
+            if later:
+                pairs.append((i, later[0]))
+        return pairs
+
+    def mode_at_steps(self, ks):
+        """The mode output at step indices ``ks`` (from the exact switch list)."""
+        ks = np.asarray(ks)
+        k_sw = np.array([s.k for s in self.switches if s.frm != s.to] or [np.iinfo(int).max])
+        m_sw = np.array([s.to for s in self.switches if s.frm != s.to] or [0])
+        first = self.switches[0].frm if self.switches else int(self.table["controller.mode"][0])
+        idx = np.searchsorted(k_sw, ks, side="right") - 1
+        return np.where(idx >= 0, m_sw[np.maximum(idx, 0)], first)
+
+
+def fly(controller: dict, plant: dict | None = None, t_max: float = 2600.0,
+        stop=None, settle: float = 10.0, chunk: float = 50.0) -> Mission:
+    """The closed loop through fmpy, in chunks of ``chunk`` s; after a chunk in which
+    ``stop(watch)`` became true, runs ``settle`` s more and ends."""
+    params = {"controller": dict(controller), "plant": dict(plant or {})}
+    fmus = {"controller": fmu_path("QuadController"), "plant": fmu_path("QuadPlant")}
+    t0 = time.perf_counter()
+    parts = []
+    with CoSimulation(fmus, parameters=params, order=["controller", "plant"]) as sim:
+        watch = Watch(sim)
+        t_stop = None
+        while sim.time < t_max - 1e-9:
+            t_end = min(sim.time + chunk, t_max)
+            if t_stop is not None:
+                t_end = min(t_end, t_stop)
+            tab = sim.run(t_end, H, RECORD, every=EVERY, callback=watch)
+            parts.append(tab if not parts else {k: v[1:] for k, v in tab.items()})
+            if t_stop is not None and sim.time >= t_stop - 1e-9:
+                break
+            if t_stop is None and stop is not None and stop(watch):
+                t_stop = sim.time + settle
+        steps = watch.k
+    table = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    return Mission(table, watch.switches, steps, time.perf_counter() - t0, params)
+
+
+def resumed_three_times(w: Watch) -> bool:
+    return w.resumes_after_recharge >= 3
+
+
+def landed_once(w: Watch) -> bool:
+    return any(s.to == 4 for s in w.switches)
+
+
+TRAJECTORIES = {"circle": 0, "lawnmower": 1}
+
+
+@pytest.fixture(scope="module", params=list(TRAJECTORIES))
+def mission(request, fmus):
+    m = fly({"trajectory": TRAJECTORIES[request.param]}, stop=resumed_three_times)
+    m.name = request.param
+    print(f"\n{request.param}: {m.steps} steps ({m.steps * H:.0f} s) in {m.wall:.1f} s wall")
+    return m
+
+
+# -- Table 1 -------------------------------------------------------------------------------
+
+def test_controller_defaults_are_table1(fmus):
+    sv = start_values("QuadController")
+    assert {k: float(sv[k]) for k in TABLE1} == TABLE1
+
+
+# -- the long missions ---------------------------------------------------------------------
+
+def test_three_consecutive_returns_land_on_the_pad_and_recharge(mission):
+    landings, takeoffs = mission.landings(), mission.takeoffs()
+    rc, cc = mission.col("controller.return_count"), mission.col("plant.charge_count")
+    assert rc[-1] >= 3 and cc[-1] >= 3, (rc[-1], cc[-1])
+    assert len(landings) >= 3 and len(takeoffs) >= 3
+    # Consecutive: every landing is a nominal one (j = 0), followed by a recharge and a
+    # take-off; the mission never ends.
+    assert all(not s.j_to for s in landings)
+    for n, (l, t) in enumerate(zip(landings, takeoffs), start=1):
+        assert l.t < t.t
+        assert t.s["charge_count"] == n and t.s["charge_complete"]
+        assert t.s["return_count"] == n
+    assert np.all(mission.col("controller.mission_status") == 0)
+    assert not np.any(mission.col("controller.emergency"))
+
+
+def test_every_landing_disarms_over_the_pad_below_the_critical_loss(mission):
+    sv = start_values("QuadController")
+    r_t, dT_crit = float(sv["r_t"]), float(sv["dT_crit"])
+    for s in mission.landings():
+        assert s.frm == 3, "a nominal landing disarms from the landing mode"
+        assert s.pad_distance() <= r_t, (s.t, s.pad_distance())
+        assert s.s["thrust_loss"] < dT_crit, (s.t, s.s["thrust_loss"])
+        assert s.s["thrust_loss_est"] < dT_crit
+        assert not s.s["armed"]
+        print(f"{mission.name}: landing at t = {s.t:.1f} s, {s.pad_distance() * 100:.2f} cm "
+              f"from the pad, true loss {s.s['thrust_loss']:.4f}, estimate "
+              f"{s.s['thrust_loss_est']:.4f}, SOE {s.s['battery.soe']:.3f}")
+
+
+def test_never_depleted_in_flight_never_crashed(mission):
+    airborne = mission.col("plant.on_ground") == 0
+    soe = mission.col("plant.battery.soe")
+    assert airborne.mean() > 0.8  # it flew most of the time
+    assert np.all(soe[airborne] > 0.0), soe[airborne].min()
+    assert all(s.s["battery.soe"] > 0.0 for s in mission.switches)
+    assert not np.any(mission.col("plant.crashed"))
+    print(f"{mission.name}: smallest SOE in flight {soe[airborne].min():.3f}")
+
+
+def test_t_gen_advances_only_in_tracking(mission):
+    """Between consecutive samples, t_gen advances by h for each step in q = 1 (the exact
+    mode of every step comes from the switch list) and by nothing otherwise."""
+    tg = mission.col("controller.t_gen")
+    ks = np.arange(len(tg)) * EVERY
+    # Number of steps in q = 1 in (k_{i-1}, k_i].
+    tracking = np.zeros(len(tg) - 1)
+    modes = mission.mode_at_steps(np.arange(1, ks[-1] + 1))
+    in1 = np.concatenate([[0], np.cumsum(modes == 1)])
+    tracking = in1[ks[1:]] - in1[ks[:-1]]
+    dt = np.diff(tg)
+    assert np.all(dt[tracking == 0] == 0.0), "t_gen moved outside tracking"
+    np.testing.assert_allclose(dt, tracking * H, rtol=0, atol=1e-9)
+    # Samples recorded in q = 1 and outside it agree with the switch list.
+    np.testing.assert_array_equal(mission.mode_at_steps(ks), mission.col("controller.mode"))
+    assert (mission.col("controller.mode") == 1).mean() > 0.8
+
+
+def test_resume_where_the_trajectory_was_left(mission):
+    sv = start_values("QuadController")
+    R_m = float(sv["R_m"])
+    pairs = mission.interruption_resume_pairs()
+    assert len(pairs) >= 3
+    for i, r in pairs:
+        # The resume samples the reference at the frozen t_gen: the same point p_r.
+        assert r.s["t_gen"] - H == pytest.approx(i.s["t_gen"], abs=1e-9)
+        np.testing.assert_allclose(r.r(), i.r(), rtol=0, atol=1e-9)
+        # ... which is within R_m of where the vehicle left the trajectory,
+        assert np.linalg.norm(r.r() - i.p()) <= R_m
+        # and the vehicle re-enters tracking within R_m of it (Guard(0,1)).
+        assert r.s["tracking_error"] <= R_m + 1e-12
+        print(f"{mission.name}: left at t = {i.t:.1f} s (t_gen {i.s['t_gen']:.2f} s, "
+              f"|p - p_r| {np.linalg.norm(i.p() - i.r()) * 1000:.2f} mm), resumed at "
+              f"t = {r.t:.1f} s from q = {r.frm}: |p_r(resume) - p(interruption)| "
+              f"{np.linalg.norm(r.r() - i.p()) * 1000:.2f} mm, |p(resume) - p(interruption)| "
+              f"{np.linalg.norm(r.p() - i.p()) * 1000:.1f} mm")
+
+
+def test_only_edges_of_the_automaton(mission):
+    assert mission.switches
+    for s in mission.switches:
+        if s.frm == s.to:
+            assert s.frm == 3, f"j changed outside the landing mode at t = {s.t}: {s}"
+        assert (s.frm, s.to) in EDGES, f"({s.frm}, {s.to}) at t = {s.t:.3f} s is not an edge"
+
+
+def test_few_mode_switches_per_battery_cycle(mission):
+    changes = mission.mode_changes()
+    takeoffs = [s.k for s in mission.takeoffs()]
+    bounds = [0] + takeoffs
+    counts = [sum(1 for s in changes if a < s.k <= b) for a, b in zip(bounds, bounds[1:])]
+    assert len(counts) >= 3
+    print(f"{mission.name}: mode changes per battery cycle {counts}")
+    assert all(6 <= c <= MAX_SWITCHES_PER_CYCLE for c in counts), counts
+
+
+def test_estimate_resets_after_each_recharge(mission):
+    landings, takeoffs = mission.landings(), mission.takeoffs()
+    for l, t in zip(landings, takeoffs):
+        assert l.s["thrust_loss_est"] > 0.15
+        # The reset happens on the rising edge of charge_complete; adaptation is frozen on
+        # the ground, so the take-off starts from the initial estimate (theta_init = 0).
+        assert t.s["charge_complete"]
+        assert t.s["thrust_loss_est"] < 0.01, t.s["thrust_loss_est"]
+    # In the samples: the estimate is near 0 whenever a fresh battery is on the pad.
+    cc = mission.col("plant.charge_complete") == 1
+    est = mission.col("controller.thrust_loss_est")
+    ks = np.flatnonzero(cc)
+    assert len(ks) > 0
+    # The controller sees charge_complete one step after the plant produced it.
+    fresh = ks[np.isin(ks - 1, ks)]
+    assert np.all(est[fresh] < 0.01), est[fresh].max()
+
+
+def test_estimate_follows_the_true_loss_while_tracking(mission):
+    mode = mission.col("controller.mode")
+    err = np.abs(mission.col("controller.thrust_loss_est") - mission.col("plant.thrust_loss"))
+    print(f"{mission.name}: max |est - true| in tracking {err[mode == 1].max():.4f}, "
+          f"airborne {err[mission.col('plant.on_ground') == 0].max():.4f}")
+    assert err[mode == 1].max() < EST_ERROR_TRACKING
+    # And the loss is a real signal: it rises across every cycle well above that bound.
+    loss = mission.col("plant.thrust_loss")
+    assert loss[mode == 1].max() - loss[mode == 1].min() > 10 * EST_ERROR_TRACKING
+
+
+# -- faster discharge (section 6) -----------------------------------------------------------
+
+@pytest.mark.parametrize("factor", [1.7, 3.0])
+def test_faster_discharge_still_lands_on_the_pad(fmus, factor):
+    """The first battery cycle of the lawnmower with a battery draining `factor` times
+    faster than the calibration assumed. The paper reports landings on the pad up to about
+    1.7; this plant lands on the pad also at 3 (see tests/mission.rs for the sweep)."""
+    sv = start_values("QuadController")
+    m = fly({"trajectory": 1}, {"battery.discharge_factor": factor}, t_max=1200.0,
+            stop=landed_once, settle=15.0)
+    print(f"factor {factor}: {m.steps} steps in {m.wall:.1f} s wall")
+    landings = m.landings()
+    assert len(landings) == 1
+    l = landings[0]
+    assert not l.j_to and l.frm == 3
+    assert l.pad_distance() <= float(sv["r_t"])
+    assert l.s["thrust_loss"] < float(sv["dT_crit"])
+    returns = [s for s in m.switches if s.frm == 1 and s.to >= 2]
+    assert len(returns) == 1 and returns[0].s["return_count"] == 1
+    assert m.col("plant.charge_count")[-1] == 1
+    assert np.all(m.col("controller.mission_status") == 0)
+    assert not np.any(m.col("controller.emergency"))
+    assert not np.any(m.col("plant.crashed"))
+    airborne = m.col("plant.on_ground") == 0
+    assert np.all(m.col("plant.battery.soe")[airborne] > 0.0)
+    print(f"factor {factor}: returned at t = {returns[0].t:.1f} s, landed at t = {l.t:.1f} s, "
+          f"{l.pad_distance() * 100:.2f} cm from the pad, true loss {l.s['thrust_loss']:.4f}, "
+          f"SOE {l.s['battery.soe']:.3f}")
+
+
+# -- the endurance-test calibration through fmpy --------------------------------------------
+
+def _hover_trajectory_accepted() -> bool:
+    md = read_model_description(str(fmu_path("QuadController")))
+    v = next(v for v in md.modelVariables if v.name == "trajectory")
+    return v.max is None or int(v.max) >= 3
+
+
+@pytest.mark.xfail(condition=not _hover_trajectory_accepted(), raises=FmuError, strict=True,
+                   reason="modelDescription/QuadController.xml declares trajectory max=2, so "
+                          "the FMU refuses trajectory = 3 (hover), which the endurance test "
+                          "needs (src/fmu/quad_controller.rs accepts 3)")
+def test_python_calibration_matches_the_shipped_one(fmus, tmp_path):
+    from quadsim import calibration as qcal
+
+    with zipfile.ZipFile(fmus["QuadController"]) as z:
+        shipped = json.loads(z.read("resources/calibration.json"))
+    out = qcal.calibrate(fmus["QuadPlant"], tmp_path / "calibration.json")
+    cal = qcal.read_calibration(out)
+    csv = (tmp_path / "calibration.csv").read_text().splitlines()
+    assert csv[0] == "time,thrust_loss_est" and len(csv) > 1000
+    print(f"T_batt: Python route {cal['t_batt']:.2f} s, shipped {shipped['t_batt']:.2f} s")
+    assert abs(cal["t_batt"] - shipped["t_batt"]) < 3.0
+    assert cal["saturation_time"] is not None
