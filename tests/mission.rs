@@ -264,9 +264,10 @@ fn print_outcomes(title: &str, outs: &[Outcome]) {
     println!("\n{title}\n");
     println!(
         "| factor | outcome | landing: distance to pad (m) | true loss | estimate | j raised \
-         (edge, distance to pad, true loss) | status | recharges | min SOE in flight |"
+         (edge, distance to pad, true loss) | drift j -> touchdown (m) | status | recharges | \
+         min SOE in flight |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for o in outs {
         let (d, l, e) = o
             .landing
@@ -276,8 +277,12 @@ fn print_outcomes(title: &str, outs: &[Outcome]) {
             .emergency_at
             .map(|(a, b, d, l, _)| format!("({a},{b}), {d:.2} m, {l:.3}"))
             .unwrap_or_else(|| "-".into());
+        let drift = o
+            .emergency_drift
+            .map(|x| format!("{x:.3}"))
+            .unwrap_or_else(|| "-".into());
         println!(
-            "| {:.1} | {} | {d} | {l} | {e} | {j} | {} | {} | {:.3} |",
+            "| {:.1} | {} | {d} | {l} | {e} | {j} | {drift} | {} | {} | {:.3} |",
             o.factor,
             o.class(),
             o.status,
@@ -577,4 +582,17 @@ fn voltage_policy_takes_off_after_a_recharge() {
             .collect::<Vec<_>>()
     );
     assert_eq!(run.last.return_count as usize, run.landings.len());
+}
+
+/// Known issue (reported): with the thrust-loss policy a discharge 8 times faster than
+/// nominal (lawnmower) raises j during the landing approach, but the vehicle touches down at
+/// about 1.9 m/s (> max_touchdown_speed 1.5 m/s) and crashes: by then the true loss is about
+/// 0.6 while the estimate is saturated at theta_max / (m g + theta_max) = 0.5, and the
+/// remaining thrust (16 N x 0.4) cannot hold the 0.8 kg vehicle.
+#[test]
+#[ignore = "known issue: emergency landings at >= 8x discharge crash (touchdown > 1.5 m/s)"]
+fn emergency_landing_at_a_much_faster_discharge_does_not_crash() {
+    let o = first_cycle(1, 8.0, &[]);
+    assert!(o.emergency_at.is_some());
+    assert!(!o.crashed, "{:?}", o.run.plant_alarms);
 }

@@ -163,7 +163,7 @@ def write_record_csv(record: EnduranceRecord, path: str | os.PathLike) -> Path:
     with open(path, "w") as f:
         f.write("time,thrust_loss_est\n")
         for t, l in zip(record.times, record.losses):
-            f.write(f"{t!r},{l!r}\n")
+            f.write(f"{float(t)!r},{float(l)!r}\n")
     return path
 
 

@@ -30,9 +30,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 from fmpy import read_model_description
+from fmpy.fmi1 import FMICallException
 
 from quadsim.fmus import fmu_path
-from quadsim.runner import CoSimulation, FmuError
+from quadsim.runner import CoSimulation
 
 H = 0.002
 EVERY = 25
@@ -256,7 +257,8 @@ def test_three_consecutive_returns_land_on_the_pad_and_recharge(mission):
     assert all(not s.j_to for s in landings)
     for n, (l, t) in enumerate(zip(landings, takeoffs), start=1):
         assert l.t < t.t
-        assert t.s["charge_count"] == n and t.s["charge_complete"]
+        # (charge_complete itself is cleared by the take-off step the snapshot follows.)
+        assert t.s["charge_count"] == n
         assert t.s["return_count"] == n
     assert np.all(mission.col("controller.mission_status") == 0)
     assert not np.any(mission.col("controller.emergency"))
@@ -292,7 +294,6 @@ def test_t_gen_advances_only_in_tracking(mission):
     tg = mission.col("controller.t_gen")
     ks = np.arange(len(tg)) * EVERY
     # Number of steps in q = 1 in (k_{i-1}, k_i].
-    tracking = np.zeros(len(tg) - 1)
     modes = mission.mode_at_steps(np.arange(1, ks[-1] + 1))
     in1 = np.concatenate([[0], np.cumsum(modes == 1)])
     tracking = in1[ks[1:]] - in1[ks[:-1]]
@@ -343,21 +344,31 @@ def test_few_mode_switches_per_battery_cycle(mission):
 
 
 def test_estimate_resets_after_each_recharge(mission):
-    landings, takeoffs = mission.landings(), mission.takeoffs()
-    for l, t in zip(landings, takeoffs):
+    """Disarmed on the pad the estimate is frozen at its landing value until the battery is
+    restored (charge_complete, charge_time after the touchdown); the take-off that follows
+    within steps starts from the initial estimate (theta_init = 0)."""
+    charge_time = float(start_values("QuadPlant")["charge_time"])
+    t, est = mission.col("time"), mission.col("controller.thrust_loss_est")
+    cc = mission.col("plant.charge_count")
+    for l, to in zip(mission.landings(), mission.takeoffs()):
         assert l.s["thrust_loss_est"] > 0.15
-        # The reset happens on the rising edge of charge_complete; adaptation is frozen on
-        # the ground, so the take-off starts from the initial estimate (theta_init = 0).
-        assert t.s["charge_complete"]
-        assert t.s["thrust_loss_est"] < 0.01, t.s["thrust_loss_est"]
-    # In the samples: the estimate is near 0 whenever a fresh battery is on the pad.
-    cc = mission.col("plant.charge_complete") == 1
-    est = mission.col("controller.thrust_loss_est")
-    ks = np.flatnonzero(cc)
-    assert len(ks) > 0
-    # The controller sees charge_complete one step after the plant produced it.
-    fresh = ks[np.isin(ks - 1, ks)]
-    assert np.all(est[fresh] < 0.01), est[fresh].max()
+        assert charge_time <= to.t - l.t <= charge_time + 1.0, (l.t, to.t)
+        on_pad = (t > l.t) & (t < to.t)
+        assert on_pad.sum() > 0.9 * charge_time / (EVERY * H)
+        assert np.all(mission.col("controller.mode")[on_pad] == 4)
+        before = on_pad & (cc == l.s["charge_count"])
+        after = on_pad & (cc == l.s["charge_count"] + 1)
+        assert np.all((before | after)[on_pad])
+        assert np.all(est[before] == est[before][0]), "adaptation frozen while disarmed"
+        assert est[before][0] > 0.15
+        # A sample between the recharge and the take-off (2 steps) shows the estimate reset,
+        # or, at the very step the plant completes the charge, not yet seen by the controller.
+        assert np.all((est[after] < 0.01) | (est[after] == est[before][0]))
+        assert to.s["charge_count"] == l.s["charge_count"] + 1
+        assert to.s["thrust_loss_est"] < 0.01, to.s["thrust_loss_est"]
+        print(f"{mission.name}: estimate {est[before][0]:.4f} on the pad until the recharge, "
+              f"{to.s['thrust_loss_est']:.4f} at the take-off {to.t - l.t:.2f} s after the "
+              f"touchdown")
 
 
 def test_estimate_follows_the_true_loss_while_tracking(mission):
@@ -409,7 +420,8 @@ def _hover_trajectory_accepted() -> bool:
     return v.max is None or int(v.max) >= 3
 
 
-@pytest.mark.xfail(condition=not _hover_trajectory_accepted(), raises=FmuError, strict=True,
+@pytest.mark.xfail(condition=not _hover_trajectory_accepted(), raises=FMICallException,
+                   strict=True,
                    reason="modelDescription/QuadController.xml declares trajectory max=2, so "
                           "the FMU refuses trajectory = 3 (hover), which the endurance test "
                           "needs (src/fmu/quad_controller.rs accepts 3)")
@@ -424,4 +436,8 @@ def test_python_calibration_matches_the_shipped_one(fmus, tmp_path):
     assert csv[0] == "time,thrust_loss_est" and len(csv) > 1000
     print(f"T_batt: Python route {cal['t_batt']:.2f} s, shipped {shipped['t_batt']:.2f} s")
     assert abs(cal["t_batt"] - shipped["t_batt"]) < 3.0
-    assert cal["saturation_time"] is not None
+    # The same dT_fun: knots within a second, knot values within half a percent of loss.
+    np.testing.assert_allclose(cal["curve"]["knots"], shipped["curve"]["knots"], atol=1.0)
+    np.testing.assert_allclose(cal["curve"]["values"], shipped["curve"]["values"], atol=0.005)
+    # The record ran until the estimate saturated (at theta_max / (m g + theta_max) = 0.5).
+    assert cal["max_loss"] > 0.49 and cal["samples"] > 0.95 * shipped["samples"]
