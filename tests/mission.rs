@@ -355,6 +355,16 @@ fn much_faster_discharge_takes_the_emergency_path() {
     // The emergency path is taken: j is raised for the fastest discharges, ...
     assert!(outs.iter().any(|o| o.emergency_at.is_some()));
     for o in &outs {
+        // Only edges of the automaton on the emergency paths too, ...
+        for s in &o.run.switches {
+            assert!(
+                is_edge(s.from(), s.to()),
+                "factor {}: ({}, {})",
+                o.factor,
+                s.from(),
+                s.to()
+            );
+        }
         // ... never is the battery depleted in flight, ...
         assert!(
             o.depleted_steps == 0 && o.min_soe_airborne > 0.0,
@@ -495,6 +505,9 @@ fn thrust_loss_policy_against_voltage_policy() {
             times.join(", "),
             r.aborted_takeoffs.len()
         );
+    }
+    for c in &cases {
+        assert!(c.run.switches.iter().all(|s| is_edge(s.from(), s.to())));
     }
     let tl: Vec<&PolicyCase> = cases.iter().filter(|c| c.policy == 0).collect();
     let volt: Vec<&PolicyCase> = cases.iter().filter(|c| c.policy == 1).collect();
