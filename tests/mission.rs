@@ -563,7 +563,8 @@ fn thrust_loss_policy_against_voltage_policy() {
             .iter()
             .all(|l| l.after.pad_distance() <= R_T_PAD));
     }
-    // ... but see `voltage_policy_takes_off_after_a_recharge` for its aborted take-offs.
+    // Aborted take-offs (4 -> -1 -> 4 on the pad) must not happen: see
+    // `voltage_policy_takes_off_after_a_recharge`.
     let aborted: usize = volt.iter().map(|c| c.run.aborted_takeoffs.len()).sum();
     println!(
         "\nvoltage policy: {aborted} aborted take-offs (4 -> -1 -> 4 on the pad) in {} runs",
@@ -571,14 +572,14 @@ fn thrust_loss_policy_against_voltage_policy() {
     );
 }
 
-/// Known bug (reported): with the voltage policy the automaton's filtered voltage is not
-/// reset by a recharge, and take-off after a recharge needs no battery condition
+/// Regression (found by this suite, fixed in `src/mission/automaton.rs`): with the voltage
+/// policy the automaton's filtered voltage was not reset by a recharge, and take-off after
+/// a recharge needs no battery condition
 /// (`ready` is always true), so the first step of the take-off still sees the low voltage
 /// of the depleted pack, "returns" (return_count + 1) and disarms on the pad; the vehicle
 /// waits for a second 10 s charge. Seen at discharge factors >= 1.9 with the default R0
 /// noise (landing with a resting voltage below voltage_return).
 #[test]
-#[ignore = "known bug: stale filtered voltage after a recharge (src/mission/automaton.rs)"]
 fn voltage_policy_takes_off_after_a_recharge() {
     let run = fly(&Setup::mission(1)
         .controller("return_policy", 1)

@@ -605,6 +605,12 @@ impl Automaton {
         } else {
             p.dt_m_max
         };
+        let reset_estimate = inp.charge_complete && !self.charge_prev;
+        if reset_estimate {
+            // A fresh pack: the filter must not carry the old pack's voltage into the
+            // take-off decision.
+            self.voltage_filtered = None;
+        }
         if p.return_policy == ReturnPolicy::Voltage && inp.voltage.is_finite() && inp.voltage > 0.0
         {
             self.voltage_filtered = Some(match self.voltage_filtered {
@@ -615,7 +621,6 @@ impl Automaton {
                 Some(_) => inp.voltage,
             });
         }
-        let reset_estimate = inp.charge_complete && !self.charge_prev;
         self.charge_prev = inp.charge_complete;
         if reset_estimate && self.mode == Mode::Disarm {
             self.charged = true;
