@@ -137,6 +137,11 @@
       description="Largest internal step">
       <Real unit="s" min="1e-07" max="0.1" start="0.001"/>
     </ScalarVariable>
+    <!-- 22 -->
+    <ScalarVariable name="charge_complete" valueReference="22" causality="input" variability="discrete"
+      description="Charger signal, connected from the plant's charge_complete: on its rising edge (false to true) the pack is restored, SOE = SOC = 1 and R0 = r0_init, as the plant restores its internal battery on the pad">
+      <Boolean start="false"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <!-- Outputs are computed in fmi2DoStep (and at initialization) only: none depends

@@ -19,6 +19,7 @@
 
 mod docs;
 mod package;
+mod ssp;
 mod xsd;
 
 use package::{FmuContent, Layout};
@@ -64,7 +65,8 @@ fn build_library(project: &Path) -> Result<PathBuf, String> {
 const USAGE: &str = "usage:
   fmu_build [--out DIR]
       build the library and write QuadPlant.fmu, QuadController.fmu and RintBattery.fmu
-      to DIR (default target/fmu), with the default calibration in the controller
+      to DIR (default target/fmu), with the default calibration in the controller, and
+      the SSP system files QuadMission.ssp and QuadMissionExtBattery.ssp next to them
   fmu_build calibrate [--out FILE] [--plant NAME=VALUE]... [--controller NAME=VALUE]...
       fly the endurance test natively and write the calibration JSON (default
       calibration.json); values are numbers, true/false, or text
@@ -214,6 +216,9 @@ fn run() -> Result<(), String> {
     ];
     for f in &fmus {
         let path = package::package(&layout, f, &schema)?;
+        println!("wrote {}", path.display());
+    }
+    for path in ssp::write_all(&project, &args.out)? {
         println!("wrote {}", path.display());
     }
     Ok(())

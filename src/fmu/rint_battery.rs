@@ -3,6 +3,16 @@
 //! plant's external-battery mode with, and it integrates with the very same code and
 //! substep rule as the plant's internal battery, so the two agree to coupling-delay
 //! accuracy.
+//!
+//! Recharging: the plant's charging pad restores only its internal battery. An external
+//! battery is told by the Boolean input `charge_complete`, connected from the plant output
+//! of the same name (so "connect equal names" couples it, like `power`): on its rising
+//! edge, seen at the start of a communication step, the pack is restored exactly as the
+//! plant restores its own (SOE = SOC = 1, R0 = `r0_init`, the noise generator continues),
+//! before that step is integrated. Level, not edge, would also hold the pack full while the
+//! vehicle sits on the pad; the edge is what the internal battery does, so the two modes
+//! stay comparable. A third-party battery FMU needs the same input to fly missions with
+//! recharges.
 
 use super::{err, rint_params};
 use crate::battery::rint::RintBattery as Rint;
@@ -18,6 +28,7 @@ use serde::{Deserialize, Serialize};
 pub struct BatteryVars {
     // inputs
     pub power: f64,
+    pub charge_complete: bool,
     // outputs
     pub voltage: f64,
     pub current: f64,
@@ -52,6 +63,8 @@ pub struct RintBattery {
     battery: Option<Rint>,
     /// The brownout warning is given once per episode of limited power.
     limited: bool,
+    /// `charge_complete` as seen at the previous step (rising-edge detection).
+    charge_seen: bool,
 }
 
 impl RintBattery {
@@ -80,6 +93,7 @@ impl Model for RintBattery {
             vars: BatteryVars::start(),
             battery: None,
             limited: false,
+            charge_seen: false,
         }
     }
 
@@ -95,6 +109,8 @@ impl Model for RintBattery {
         positive("step_max", self.vars.step_max)?;
         let params = rint_params!(self.vars);
         self.battery = Some(Rint::new(params).map_err(err)?);
+        // A charger signal already high at the start is not a new charge.
+        self.charge_seen = self.vars.charge_complete;
         let p = finite("power", self.vars.power)?;
         self.write_outputs(p);
         Ok(())
@@ -116,6 +132,15 @@ impl Model for RintBattery {
             .battery
             .as_mut()
             .ok_or_else(|| ModelError::new("not initialized"))?;
+        let charge = self.vars.charge_complete;
+        if charge && !self.charge_seen {
+            b.recharge();
+            log.event(format!(
+                "t = {t:.3} s: charge_complete rose: battery restored (SOE = SOC = 1, R0 = {} Ohm)",
+                b.r0
+            ));
+        }
+        self.charge_seen = charge;
         let s = b.step(p, h, step_max).map_err(err)?;
         if s.any_limited && !self.limited {
             log.warning(format!(
@@ -144,5 +169,82 @@ impl Model for RintBattery {
             finite("r0", b.r0)?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn discharged(power: f64, seconds: f64) -> (RintBattery, Log) {
+        let mut m = RintBattery::new(&Environment::default());
+        let mut log = Log::default();
+        m.vars_mut().power = power;
+        m.initialize(0.0, &mut log).unwrap();
+        let n = (seconds / 0.01).round() as usize;
+        for k in 0..n {
+            m.do_step(k as f64 * 0.01, 0.01, &mut log).unwrap();
+        }
+        (m, log)
+    }
+
+    #[test]
+    fn rising_charge_complete_restores_the_pack_once() {
+        let (mut m, mut log) = discharged(150.0, 120.0);
+        let soe_before = m.vars().soe;
+        assert!(
+            soe_before < 0.8,
+            "the load must drain the pack, SOE {soe_before}"
+        );
+        let r0_init = m.vars().battery_r0_init;
+        let r0_before = m.vars().r0;
+        // 120 s of drift at 1e-5 Ohm/s: about 1.2 mOhm above r0_init.
+        assert!(r0_before > r0_init + 5e-4, "R0 drifts up: {r0_before}");
+        // Rising edge: restored before the step is integrated.
+        m.vars_mut().charge_complete = true;
+        m.do_step(120.0, 0.01, &mut log).unwrap();
+        let v = m.vars();
+        assert!(
+            v.soe > 0.9999 && v.soe < 1.0,
+            "restored, then 10 ms of load: {}",
+            v.soe
+        );
+        assert!(v.soc > 0.9999);
+        // Back to r0_init, then 10 ms of noise (sigma 1e-4 Ohm/s^0.5: ~1e-5 Ohm).
+        assert!(
+            v.r0 < r0_init + 1e-4,
+            "R0 back to its initial value, got {}",
+            v.r0
+        );
+        assert!(log
+            .entries()
+            .iter()
+            .any(|e| e.message.contains("battery restored")));
+        // Held high: no second restoration; the pack drains again.
+        for k in 0..1000 {
+            m.do_step(120.01 + k as f64 * 0.01, 0.01, &mut log).unwrap();
+        }
+        let held = m.vars().soe;
+        assert!(
+            held < 0.995,
+            "a level held high must not keep the pack full: {held}"
+        );
+        // Low, then high again: a new charge.
+        m.vars_mut().charge_complete = false;
+        m.do_step(130.01, 0.01, &mut log).unwrap();
+        m.vars_mut().charge_complete = true;
+        m.do_step(130.02, 0.01, &mut log).unwrap();
+        assert!(m.vars().soe > 0.9999);
+    }
+
+    #[test]
+    fn charge_complete_high_at_initialization_is_not_a_charge() {
+        let mut m = RintBattery::new(&Environment::default());
+        let mut log = Log::default();
+        m.vars_mut().battery_soe_init = 0.5;
+        m.vars_mut().charge_complete = true;
+        m.initialize(0.0, &mut log).unwrap();
+        m.do_step(0.0, 0.01, &mut log).unwrap();
+        assert!((m.vars().soe - 0.5).abs() < 1e-6, "SOE {}", m.vars().soe);
     }
 }
