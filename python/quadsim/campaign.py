@@ -1,0 +1,433 @@
+"""Parameter campaigns: many missions over a grid or random draws, run on Dask.
+
+Each task is one mission (controller + plant through :func:`quadsim.runner.run`, the
+equal-names closed loop at h = 2 ms by default) with its own FMU instances, in its own
+process: by default every task starts a fresh Python process from the Dask worker
+(``isolate=True``), so an FMU that crashes or hangs costs one row (with its error and a
+timeout), never a worker. Results are one table, one row per task: the task's parameters and
+the mission's outcome (returns, recharges, landings on the pad, thrust loss at landing,
+estimate error, crash, mission status, wall time), written as CSV and Parquet, with summary
+plots (success rate and landing thrust loss against the discharge factor, per return policy).
+
+Knobs of a task (any other ``unit.variable`` key is passed to that FMU as is):
+
+=================== ===========================================================================
+``discharge_factor`` plant ``battery.discharge_factor`` (1 nominal; 1.7 drains 70% faster)
+``seed``             plant ``battery.seed``: the R0 noise of eq. (5)
+``wind_x``, ``wind_y`` constant external force on the plant, N (``wind_force.x/.y``, NED)
+``trajectory``       controller ``trajectory``: 0 circle, 1 lawnmower, 2 waypoints, 3 hover
+``controller``       controller ``controller``: 0 pd, 1 pid, 2 mrac, 3 cmrac, 4 pmrac
+``return_policy``    controller ``return_policy``: 0 thrust loss (the paper), 1 voltage
+``soe_init``         plant ``battery.soe_init``: start partly discharged for short missions
+``t_end``            simulated seconds (default of the campaign otherwise)
+=================== ===========================================================================
+
+Command line::
+
+    python -m quadsim.campaign grid --discharge-factor 1 1.3 1.7 2.5 --return-policy 0 1 \\
+        --t-end 700 --out out/campaign
+    python -m quadsim.campaign random --n 50 --discharge-factor 1 3 --wind 0 0.5 --out out/rnd
+    python -m quadsim.campaign grid ... --scheduler tcp://host:8786   # an existing cluster
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Iterable, Mapping, Sequence
+
+import numpy as np
+
+#: Signals recorded for the summary (every ``every`` steps).
+RECORD = [
+    "controller.mode", "controller.return_count", "controller.mission_status",
+    "controller.emergency", "controller.thrust_loss_est", "controller.t_gen",
+    "plant.pos.x", "plant.pos.y", "plant.pos.z", "plant.thrust_loss", "plant.charge_count",
+    "plant.crashed", "plant.on_ground", "plant.battery.soe",
+]
+
+#: Campaign knobs and the FMU variable each one sets.
+KNOBS = {
+    "discharge_factor": ("plant", "battery.discharge_factor"),
+    "seed": ("plant", "battery.seed"),
+    "wind_x": ("plant", "wind_force.x"),
+    "wind_y": ("plant", "wind_force.y"),
+    "trajectory": ("controller", "trajectory"),
+    "controller": ("controller", "controller"),
+    "return_policy": ("controller", "return_policy"),
+    "soe_init": ("plant", "battery.soe_init"),
+}
+INTEGER_KNOBS = {"seed", "trajectory", "controller", "return_policy"}
+
+#: Defaults of a task: the README's mission (lawnmower, PMRAC, thrust-loss policy).
+DEFAULTS = {"trajectory": 1, "controller": 4, "return_policy": 0}
+
+#: Columns of the outcome, in table order (the parameters come first).
+OUTCOME_COLUMNS = [
+    "t_end", "returns", "charges", "landings", "landings_on_pad", "landings_off_pad",
+    "landing_thrust_loss_mean", "landing_thrust_loss_max", "return_thrust_loss_est_mean",
+    "est_error_tracking_mean", "est_error_tracking_p95", "min_soe", "t_gen_final",
+    "crashed", "emergency", "mission_status", "success", "wall_s", "error",
+]
+
+
+# -- one mission --------------------------------------------------------------------------
+
+def fmu_parameters(task: Mapping) -> dict:
+    """The FMU parameters (``{"plant": {...}, "controller": {...}}``) of a task."""
+    params: dict = {"controller": {}, "plant": {}}
+    for k, v in {**DEFAULTS, **task}.items():
+        if k in ("task", "t_end", "h", "every"):
+            continue
+        if k in KNOBS:
+            unit, var = KNOBS[k]
+            params[unit][var] = int(v) if k in INTEGER_KNOBS else float(v)
+        elif "." in k:
+            unit, _, var = k.partition(".")
+            if unit not in params:
+                raise KeyError(f"task key '{k}': no unit '{unit}' (controller or plant)")
+            params[unit][var] = v
+        else:
+            raise KeyError(f"unknown task key '{k}': use one of {sorted(KNOBS)} or unit.variable")
+    return params
+
+
+def summarize(table: Mapping, pad=(0.0, 0.0), pad_radius: float = 0.3) -> dict:
+    """The outcome of a mission from its recorded signals (the names of :data:`RECORD`).
+
+    - landings: the disarms after a landing (mode 3 -> 4), on the pad when the horizontal
+      distance to it is at most ``pad_radius``; the thrust loss at landing is the true one
+      (``plant.thrust_loss``) at the last sample before the disarm;
+    - returns: increments of ``return_count``, with the estimate at each;
+    - estimate error: ``|thrust_loss_est - thrust_loss|`` over the samples in tracking
+      (mode 1);
+    - success: no crash, no emergency, every landing on the pad.
+    """
+    mode = np.asarray(table["controller.mode"], dtype=float)
+    x = np.asarray(table["plant.pos.x"], dtype=float)
+    y = np.asarray(table["plant.pos.y"], dtype=float)
+    loss = np.asarray(table["plant.thrust_loss"], dtype=float)
+    est = np.asarray(table["controller.thrust_loss_est"], dtype=float)
+    rc = np.asarray(table["controller.return_count"], dtype=float)
+    disarm = np.flatnonzero((mode[:-1] == 3) & (mode[1:] == 4))
+    on_pad = [math.hypot(x[i + 1] - pad[0], y[i + 1] - pad[1]) <= pad_radius for i in disarm]
+    land_loss = loss[disarm]
+    ret = np.flatnonzero(np.diff(rc) > 0) + 1
+    track = mode == 1
+    err = np.abs(est - loss)[track]
+    crashed = bool(np.any(np.asarray(table["plant.crashed"]) != 0))
+    emergency = bool(np.any(np.asarray(table["controller.emergency"]) != 0))
+    status = int(table["controller.mission_status"][-1])
+    return {
+        "t_end": round(float(table["time"][-1]), 6),
+        "returns": int(rc[-1]),
+        "charges": int(table["plant.charge_count"][-1]),
+        "landings": int(len(disarm)),
+        "landings_on_pad": int(sum(on_pad)),
+        "landings_off_pad": int(len(on_pad) - sum(on_pad)),
+        "landing_thrust_loss_mean": float(land_loss.mean()) if len(land_loss) else math.nan,
+        "landing_thrust_loss_max": float(land_loss.max()) if len(land_loss) else math.nan,
+        "return_thrust_loss_est_mean": float(est[ret].mean()) if len(ret) else math.nan,
+        "est_error_tracking_mean": float(err.mean()) if len(err) else math.nan,
+        "est_error_tracking_p95": float(np.percentile(err, 95)) if len(err) else math.nan,
+        "min_soe": float(np.min(table["plant.battery.soe"])),
+        "t_gen_final": float(table["controller.t_gen"][-1]),
+        "crashed": crashed,
+        "emergency": emergency,
+        "mission_status": status,
+        "success": (not crashed) and (not emergency) and status != 2 and all(on_pad),
+    }
+
+
+def run_mission(task: Mapping, t_end: float = 700.0, h: float = 0.002, every: int = 25,
+                fmu_dir: str | os.PathLike | None = None) -> dict:
+    """One mission in this process; returns the task's row (parameters and outcome).
+
+    A mission that fails (an FMU error, a bad parameter) gives a row with ``error`` set and
+    the outcome columns empty, so one bad task never loses the campaign.
+    """
+    from .runner import run
+
+    task = dict(task)
+    t_end = float(task.get("t_end", t_end))
+    h = float(task.get("h", h))
+    every = int(task.get("every", every))
+    d = Path(fmu_dir) if fmu_dir else None
+    fmus = {n: (d / f"{m}.fmu" if d else _fmu(m))
+            for n, m in (("controller", "QuadController"), ("plant", "QuadPlant"))}
+    row = {k: v for k, v in task.items()}
+    t0 = time.perf_counter()
+    try:
+        params = fmu_parameters(task)
+        table = run(fmus, t_end=t_end, h=h, record=RECORD, every=every, parameters=params,
+                    order=["controller", "plant"])
+        pad = (float(params["plant"].get("pad.x", 0.0)), float(params["plant"].get("pad.y", 0.0)))
+        row.update(summarize(table, pad, float(params["plant"].get("pad.radius", 0.3))))
+        row["error"] = ""
+    except Exception as e:  # the row says what went wrong
+        row.update({c: None for c in OUTCOME_COLUMNS})
+        row["error"] = f"{type(e).__name__}: {e}"
+        row["success"] = False
+    row["wall_s"] = time.perf_counter() - t0
+    return row
+
+
+def _fmu(model: str) -> Path:
+    from .fmus import fmu_path
+
+    return fmu_path(model)
+
+
+def run_isolated(task: Mapping, t_end: float = 700.0, h: float = 0.002, every: int = 25,
+                 fmu_dir: str | None = None, timeout: float | None = None) -> dict:
+    """:func:`run_mission` in a fresh Python process (``python -m quadsim.campaign one``).
+
+    The task goes in as JSON on stdin and the row comes back as JSON on stdout. A process
+    that dies (an FMU's segfault), fails or exceeds ``timeout`` seconds gives a row with
+    ``error`` saying so.
+    """
+    payload = json.dumps({"task": dict(task), "t_end": t_end, "h": h, "every": every,
+                          "fmu_dir": str(fmu_dir) if fmu_dir else None})
+    env = dict(os.environ)
+    pkg_parent = str(Path(__file__).resolve().parents[1])
+    env["PYTHONPATH"] = os.pathsep.join([pkg_parent] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    t0 = time.perf_counter()
+    error = None
+    try:
+        p = subprocess.run([sys.executable, "-m", "quadsim.campaign", "one"], input=payload,
+                           capture_output=True, text=True, env=env, timeout=timeout)
+        if p.returncode == 0:
+            return json.loads(p.stdout.strip().splitlines()[-1])
+        error = (f"the mission process exited with status {p.returncode}: "
+                 f"{p.stderr.strip()[-500:]}")
+    except subprocess.TimeoutExpired:
+        error = f"the mission did not finish within the timeout of {timeout} s"
+    row = dict(task)
+    row.update({c: None for c in OUTCOME_COLUMNS})
+    row.update(error=error, success=False, wall_s=time.perf_counter() - t0)
+    return row
+
+
+# -- task sets ----------------------------------------------------------------------------
+
+def grid(**axes: Sequence) -> list[dict]:
+    """The cartesian product of the axes: ``grid(discharge_factor=[1, 1.7], seed=[1, 2])``.
+    A scalar is a fixed value."""
+    names = list(axes)
+    values = [v if isinstance(v, (list, tuple, np.ndarray)) else [v] for v in axes.values()]
+    tasks = [dict(zip(names, combo)) for combo in itertools.product(*values)]
+    for i, t in enumerate(tasks):
+        t["task"] = i
+    return tasks
+
+
+def random_draws(n: int, seed: int = 0, **axes) -> list[dict]:
+    """``n`` tasks drawn at random: an axis given as ``(low, high)`` floats is uniform, a
+    list is a choice among its values, a scalar is fixed. Integer knobs (seed, trajectory,
+    controller, return_policy) given as ``(low, high)`` draw integers in [low, high]."""
+    rng = np.random.default_rng(seed)
+    tasks = []
+    for i in range(n):
+        t = {"task": i}
+        for k, v in axes.items():
+            if isinstance(v, tuple) and len(v) == 2:
+                lo, hi = v
+                t[k] = int(rng.integers(lo, hi + 1)) if k in INTEGER_KNOBS else float(rng.uniform(lo, hi))
+            elif isinstance(v, list):
+                t[k] = v[int(rng.integers(len(v)))]
+            else:
+                t[k] = v
+        tasks.append(t)
+    return tasks
+
+
+# -- the campaign -------------------------------------------------------------------------
+
+def _task(task, t_end, h, every, fmu_dir, isolate, timeout):
+    if isolate:
+        return run_isolated(task, t_end, h, every, fmu_dir, timeout)
+    return run_mission(task, t_end, h, every, fmu_dir)
+
+
+def run_campaign(tasks: Iterable[Mapping], *, t_end: float = 700.0, h: float = 0.002,
+                 every: int = 25, scheduler: str | None = None, n_workers: int | None = None,
+                 isolate: bool = True, timeout: float | None = None,
+                 fmu_dir: str | os.PathLike | None = None, progress: bool = True,
+                 out: str | os.PathLike | None = None):
+    """Runs every task on Dask and returns the results as a pandas DataFrame, one row per
+    task in task order.
+
+    ``scheduler`` is the address of a running Dask scheduler (``tcp://host:8786``); without
+    it a :class:`distributed.LocalCluster` with ``n_workers`` single-threaded worker
+    processes (default: the number of CPUs) is started and closed. On a cluster the workers
+    need this package importable and the FMUs at ``fmu_dir`` (default: the directory
+    fmu_build writes, ``$QUADFMU_FMU_DIR``). With ``out``, writes ``results.csv``,
+    ``results.parquet`` and the summary plots there.
+    """
+    import pandas as pd
+    from distributed import Client, LocalCluster, as_completed
+    from tqdm.auto import tqdm
+
+    tasks = [dict(t, task=t.get("task", i)) for i, t in enumerate(tasks)]
+    if fmu_dir is None:
+        from .fmus import fmu_dir as default_dir
+
+        fmu_dir = default_dir()
+    fmu_dir = str(Path(fmu_dir).resolve())
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=n_workers or os.cpu_count(), threads_per_worker=1,
+                               processes=True, dashboard_address=None)
+        client = Client(cluster)
+    else:
+        client = Client(scheduler)
+    rows = []
+    try:
+        futures = [client.submit(_task, t, t_end, h, every, fmu_dir, isolate, timeout,
+                                 pure=False, key=f"mission-{t['task']}") for t in tasks]
+        bar = tqdm(total=len(futures), desc="missions", unit="mission", disable=not progress)
+        for f in as_completed(futures):
+            rows.append(f.result())
+            bar.update(1)
+        bar.close()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    df = pd.DataFrame(rows).sort_values("task").reset_index(drop=True)
+    params = [c for c in df.columns if c not in OUTCOME_COLUMNS]
+    df = df[params + [c for c in OUTCOME_COLUMNS if c in df.columns]]
+    if out is not None:
+        write_results(df, out)
+    return df
+
+
+def write_results(df, out) -> list[Path]:
+    """``results.csv``, ``results.parquet`` and the summary plots in ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    df.to_csv(out / "results.csv", index=False)
+    df.to_parquet(out / "results.parquet", index=False)
+    return [out / "results.csv", out / "results.parquet"] + plot_summary(df, out)
+
+
+def plot_summary(df, out) -> list[Path]:
+    """Success rate and landing thrust loss against the discharge factor, one line per
+    return policy (``summary.png``)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    d = df.copy()
+    if "discharge_factor" not in d:
+        d["discharge_factor"] = 1.0
+    if "return_policy" not in d:
+        d["return_policy"] = DEFAULTS["return_policy"]
+    names = {0: "thrust-loss policy", 1: "voltage policy"}
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
+    for pol, g in d.groupby("return_policy"):
+        by = g.groupby("discharge_factor")
+        sr = by["success"].mean()
+        a1.plot(sr.index, sr.values, "o-", label=names.get(int(pol), f"policy {pol}"))
+        ll = by["landing_thrust_loss_max"].agg(["mean", "min", "max"])
+        a2.errorbar(ll.index, ll["mean"], yerr=[ll["mean"] - ll["min"], ll["max"] - ll["mean"]],
+                    fmt="o-", capsize=3, label=names.get(int(pol), f"policy {pol}"))
+    a1.set_xlabel("discharge factor")
+    a1.set_ylabel("success rate")
+    a1.set_ylim(-0.05, 1.05)
+    a1.set_title("Missions without crash or emergency, all landings on the pad")
+    a2.set_xlabel("discharge factor")
+    a2.set_ylabel("thrust loss at landing (worst landing of a mission)")
+    a2.set_title("Thrust loss at landing (mean, min-max over tasks)")
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
+    fig.tight_layout()
+    path = Path(out) / "summary.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]
+
+
+# -- command line -------------------------------------------------------------------------
+
+def _axis(values, integer=False):
+    if values is None:
+        return None
+    return [int(v) if integer else float(v) for v in values]
+
+
+def main(argv=None) -> int:
+    if argv is None:
+        argv = sys.argv[1:]
+    if argv[:1] == ["one"]:  # a task of run_isolated: JSON in, JSON out
+        job = json.loads(sys.stdin.read())
+        row = run_mission(job["task"], job["t_end"], job["h"], job["every"], job["fmu_dir"])
+        print(json.dumps(row, default=lambda o: o.item() if hasattr(o, "item") else str(o)))
+        return 0
+    ap = argparse.ArgumentParser(prog="python -m quadsim.campaign",
+                                 description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="how", required=True)
+    g = sub.add_parser("grid", help="every combination of the values given")
+    r = sub.add_parser("random", help="random draws: two values are a range, more a choice")
+    r.add_argument("--n", type=int, required=True, help="number of missions")
+    r.add_argument("--draw-seed", type=int, default=0, help="seed of the draws")
+    for p in (g, r):
+        p.add_argument("--discharge-factor", nargs="+", type=float)
+        p.add_argument("--seed", nargs="+", type=int, help="R0 noise seeds")
+        p.add_argument("--wind", nargs="+", type=float, help="wind force along north, N")
+        p.add_argument("--wind-y", nargs="+", type=float, help="wind force along east, N")
+        p.add_argument("--trajectory", nargs="+", type=int)
+        p.add_argument("--controller", nargs="+", type=int)
+        p.add_argument("--return-policy", nargs="+", type=int)
+        p.add_argument("--soe-init", nargs="+", type=float)
+        p.add_argument("--t-end", type=float, default=700.0, help="simulated seconds per mission")
+        p.add_argument("--h", type=float, default=0.002, help="communication step, s")
+        p.add_argument("--scheduler", help="address of a Dask scheduler (default: a LocalCluster)")
+        p.add_argument("--workers", type=int, help="LocalCluster worker processes")
+        p.add_argument("--timeout", type=float, help="seconds after which a mission is abandoned")
+        p.add_argument("--in-worker", action="store_true",
+                       help="run missions in the worker processes instead of one process each")
+        p.add_argument("--fmu-dir", help="directory of the FMUs (default target/fmu)")
+        p.add_argument("--out", type=Path, default=Path("out/campaign"))
+        p.add_argument("--no-progress", action="store_true")
+    a = ap.parse_args(argv)
+    axes = {"discharge_factor": _axis(a.discharge_factor), "seed": _axis(a.seed, True),
+            "wind_x": _axis(a.wind), "wind_y": _axis(a.wind_y),
+            "trajectory": _axis(a.trajectory, True), "controller": _axis(a.controller, True),
+            "return_policy": _axis(a.return_policy, True), "soe_init": _axis(a.soe_init)}
+    axes = {k: v for k, v in axes.items() if v is not None}
+    if a.how == "grid":
+        tasks = grid(**axes)
+    else:
+        categorical = {"trajectory", "controller", "return_policy"}
+
+        def spec(k, v):
+            if len(v) == 1:
+                return v[0]
+            if len(v) == 2 and k not in categorical:
+                return (v[0], v[1])
+            return list(v)
+
+        tasks = random_draws(a.n, a.draw_seed, **{k: spec(k, v) for k, v in axes.items()})
+    t0 = time.perf_counter()
+    df = run_campaign(tasks, t_end=a.t_end, h=a.h, scheduler=a.scheduler, n_workers=a.workers,
+                      isolate=not a.in_worker, timeout=a.timeout, fmu_dir=a.fmu_dir,
+                      progress=not a.no_progress, out=a.out)
+    wall = time.perf_counter() - t0
+    failed = int((df["error"].astype(str) != "").sum())
+    print(f"{len(df)} missions in {wall:.1f} s wall: success rate {df['success'].mean():.2f}, "
+          f"{failed} failed to run; wrote {a.out}/results.csv, results.parquet, summary.png")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
