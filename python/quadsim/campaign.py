@@ -71,7 +71,7 @@ DEFAULTS = {"trajectory": 1, "controller": 4, "return_policy": 0}
 
 #: Columns of the outcome, in table order (the parameters come first).
 OUTCOME_COLUMNS = [
-    "t_end", "returns", "charges", "landings", "landings_on_pad", "landings_off_pad",
+    "t_end", "returns", "t_first_return", "charges", "landings", "landings_on_pad", "landings_off_pad",
     "landing_thrust_loss_mean", "landing_thrust_loss_max", "return_thrust_loss_est_mean",
     "est_error_tracking_mean", "est_error_tracking_p95", "min_soe", "t_gen_final",
     "crashed", "emergency", "mission_status", "success", "wall_s", "error",
@@ -105,7 +105,8 @@ def summarize(table: Mapping, pad=(0.0, 0.0), pad_radius: float = 0.3) -> dict:
     - landings: the disarms after a landing (mode 3 -> 4), on the pad when the horizontal
       distance to it is at most ``pad_radius``; the thrust loss at landing is the true one
       (``plant.thrust_loss``) at the last sample before the disarm;
-    - returns: increments of ``return_count``, with the estimate at each;
+    - returns: increments of ``return_count``, with the estimate at each and the time of
+      the first;
     - estimate error: ``|thrust_loss_est - thrust_loss|`` over the samples in tracking
       (mode 1);
     - success: no crash, no emergency, every landing on the pad.
@@ -128,6 +129,7 @@ def summarize(table: Mapping, pad=(0.0, 0.0), pad_radius: float = 0.3) -> dict:
     return {
         "t_end": round(float(table["time"][-1]), 6),
         "returns": int(rc[-1]),
+        "t_first_return": round(float(table["time"][ret[0]]), 6) if len(ret) else math.nan,
         "charges": int(table["plant.charge_count"][-1]),
         "landings": int(len(disarm)),
         "landings_on_pad": int(sum(on_pad)),
@@ -228,11 +230,12 @@ def grid(**axes: Sequence) -> list[dict]:
     return tasks
 
 
-def random_draws(n: int, seed: int = 0, **axes) -> list[dict]:
+def random_draws(n: int, draw_seed: int = 0, **axes) -> list[dict]:
     """``n`` tasks drawn at random: an axis given as ``(low, high)`` floats is uniform, a
     list is a choice among its values, a scalar is fixed. Integer knobs (seed, trajectory,
-    controller, return_policy) given as ``(low, high)`` draw integers in [low, high]."""
-    rng = np.random.default_rng(seed)
+    controller, return_policy) given as ``(low, high)`` draw integers in [low, high].
+    ``draw_seed`` seeds the draws (``seed`` is the R0-noise knob)."""
+    rng = np.random.default_rng(draw_seed)
     tasks = []
     for i in range(n):
         t = {"task": i}
