@@ -279,6 +279,9 @@ def run_campaign(tasks: Iterable[Mapping], *, t_end: float = 700.0, h: float = 0
     from tqdm.auto import tqdm
 
     tasks = [dict(t, task=t.get("task", i)) for i, t in enumerate(tasks)]
+    ids = [t["task"] for t in tasks]
+    if len(set(ids)) != len(ids):
+        raise ValueError(f"task ids must be unique (they key the results): {sorted(ids)}")
     if fmu_dir is None:
         from .fmus import fmu_dir as default_dir
 
