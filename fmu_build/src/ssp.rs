@@ -30,7 +30,11 @@
 //! - **Step size.** SSP 1.0 has no step-size attribute; libcosim reads the base step of its
 //!   fixed-step algorithm from the `com.opensimulationplatform` annotation of the
 //!   `DefaultExperiment` (without it, `from_ssp_file` needs an explicit step). fmpy takes the
-//!   step as an argument of `simulate_ssp`.
+//!   step as an argument of `simulate_ssp`. The annotation also sets `numWorkerThreads="0"`:
+//!   libcosim then steps the FMUs one after the other in the calling thread. Its worker
+//!   threads wait by spinning, and a step of these FMUs takes microseconds, so the default
+//!   pool made a 2 ms step cost 60 to 80 us instead of about 10 us, and burnt a core per
+//!   worker thread even between steps.
 //! - **Connectors.** Only connected inputs get a connector: fmpy writes every input connector
 //!   into its FMU before every step (0.0 when unconnected) and pairs an unconnected input
 //!   with a stale connection. Outputs that are not connected but worth recording (mode,
@@ -485,7 +489,8 @@ pub fn ssd_xml(sys: &ResolvedSystem) -> String {
     o.push_str(&format!(
         "  <ssd:DefaultExperiment startTime=\"0\" stopTime=\"{}\">\n    <ssd:Annotations>\n      \
          <ssc:Annotation type=\"com.opensimulationplatform\">\n        <osp:Algorithm>\
-         <osp:FixedStepAlgorithm baseStepSize=\"{STEP_SIZE}\"/></osp:Algorithm>\n      \
+         <osp:FixedStepAlgorithm baseStepSize=\"{STEP_SIZE}\" \
+         numWorkerThreads=\"0\"/></osp:Algorithm>\n      \
          </ssc:Annotation>\n    </ssd:Annotations>\n  </ssd:DefaultExperiment>\n",
         sys.stop_time
     ));
@@ -719,7 +724,9 @@ mod tests {
         assert!(ssv.contains("name=\"plant.battery_source\"><ssv:Integer value=\"1\"/>"));
         assert!(ssv.contains("name=\"battery.battery.soe_init\"><ssv:Real value=\"1.0\"/>"));
         let ssd = ssd_xml(&sys);
-        assert!(ssd.contains("<osp:FixedStepAlgorithm baseStepSize=\"0.002\"/>"));
+        assert!(
+            ssd.contains("<osp:FixedStepAlgorithm baseStepSize=\"0.002\" numWorkerThreads=\"0\"/>")
+        );
         assert!(ssd.contains("source=\"resources/RintBattery.fmu\""));
     }
 

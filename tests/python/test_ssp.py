@@ -277,6 +277,7 @@ def test_parameter_sets_agree_with_each_other_and_the_descriptions(name):
     step = root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/"
                      "osp:FixedStepAlgorithm", NS)
     assert step is not None and float(step.get("baseStepSize")) == H
+    assert step.get("numWorkerThreads") == "0"  # libcosim steps in the calling thread
     assert float(root.find("ssd:DefaultExperiment", NS).get("stopTime")) > 0
 
 
