@@ -52,6 +52,7 @@ class Unit:
     slave: FMU2Slave
     variables: dict  # name -> fmpy ScalarVariable
     unzipdir: str
+    initialized: bool = False
 
     def vr(self, var: str) -> int:
         try:
@@ -146,6 +147,7 @@ class CoSimulation:
                 self._check(u, "fmi2EnterInitializationMode", u.slave.enterInitializationMode)
                 u.set(self.parameters.get(name, {}))
                 self._check(u, "fmi2ExitInitializationMode", u.slave.exitInitializationMode)
+                u.initialized = True
             # Inputs at the start time from the outputs at the start time.
             for l in self.links:
                 l.move()
@@ -260,10 +262,11 @@ class CoSimulation:
 
     def close(self) -> None:
         for u in self.units.values():
-            try:
-                u.slave.terminate()
-            except Exception:
-                pass
+            if u.initialized:
+                try:
+                    u.slave.terminate()
+                except Exception:
+                    pass
             try:
                 u.slave.freeInstance()
             except Exception:

@@ -1,8 +1,8 @@
 //! QuadPlant physics: the quadrotor of the paper's eq. (1), its propulsion power (SPEC "Power
 //! consumption", ref. \[7\]), the Rint battery of eqs. (2)-(8), the battery-to-thrust coupling
 //! of section 2.3 / eq. (9), ground contact and the charging pad, integrated by fixed-step
-//! RK4. Plain safe Rust, no FMI here: the FMU glue (`plant/model.rs`, `plant/variables.rs`)
-//! drives [`Plant`].
+//! RK4. Plain safe Rust, no FMI here: the FMU model `crate::fmu::quad_plant` drives
+//! [`Plant`].
 //!
 //! This page states every equation, rule and default, so that an independent
 //! re-implementation (e.g. in Python) can be written from it alone. Units SI; frames: NED
