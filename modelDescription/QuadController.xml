@@ -268,7 +268,7 @@
     <!-- 47 -->
     <ScalarVariable name="kp.xy" valueReference="47" causality="parameter" variability="fixed"
       description="Position gain K_p, north and east, eq. (17)">
-      <Real unit="N/m" min="0" start="10.0"/>
+      <Real unit="N/m" min="0" start="16.0"/>
     </ScalarVariable>
     <!-- 48 -->
     <ScalarVariable name="kp.z" valueReference="48" causality="parameter" variability="fixed"
@@ -278,7 +278,7 @@
     <!-- 49 -->
     <ScalarVariable name="kv.xy" valueReference="49" causality="parameter" variability="fixed"
       description="Velocity gain K_v, north and east, eq. (17)">
-      <Real unit="N.s/m" min="0" start="6.0"/>
+      <Real unit="N.s/m" min="0" start="10.0"/>
     </ScalarVariable>
     <!-- 50 -->
     <ScalarVariable name="kv.z" valueReference="50" causality="parameter" variability="fixed"
@@ -288,7 +288,7 @@
     <!-- 51 -->
     <ScalarVariable name="ki.xy" valueReference="51" causality="parameter" variability="fixed"
       description="Integral gain of the PID comparison, north and east">
-      <Real unit="N/m" min="0" start="2.0"/>
+      <Real unit="N/m" min="0" start="4.0"/>
     </ScalarVariable>
     <!-- 52 -->
     <ScalarVariable name="ki.z" valueReference="52" causality="parameter" variability="fixed"
@@ -328,7 +328,7 @@
     <!-- 59 -->
     <ScalarVariable name="att.k" valueReference="59" causality="parameter" variability="fixed"
       description="Attitude gain of the rate command law, roll and pitch">
-      <Real unit="1/s" min="0" start="8.0"/>
+      <Real unit="1/s" min="0" start="12.0"/>
     </ScalarVariable>
     <!-- 60 -->
     <ScalarVariable name="omega_max" valueReference="60" causality="parameter" variability="fixed"

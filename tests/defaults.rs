@@ -70,6 +70,11 @@ fn controller_description_start_values_are_the_control_and_mission_defaults() {
     );
     // theta_max defaults to m g, which the description writes rounded to its decimals.
     assert!((v.theta_max - a.theta_max).abs() < 1e-12 * a.theta_max);
+    let att = quadfmu::control::attitude::AttitudeController::default();
+    assert_eq!(
+        [v.att_k, v.att_k, v.att_k_yaw, v.omega_max],
+        [att.k.x, att.k.y, att.k.z, att.omega_max]
+    );
     let m = MissionParams::default();
     assert_eq!(
         [

@@ -122,8 +122,9 @@ pub struct RateCommand {
 
 /// Proportional attitude law on the quaternion error with rate feed-forward and saturation.
 ///
-/// Defaults: `k = (8, 8, 4)` 1/s (roll, pitch, yaw): about 2.3 times the vertical position
-/// bandwidth, so the position loop sees `R ~ R_d`; `k h = 0.08` at `h = 10 ms`, well inside
+/// Defaults: `k = (12, 12, 4)` 1/s (roll, pitch, yaw): about 2.7 times the horizontal
+/// position bandwidth (4.47 rad/s), so the position loop sees `R ~ R_d`; `k h = 0.12` at
+/// `h = 10 ms`, well inside
 /// the stability limit `k h < 2` of the sampled first-order loop. `omega_max = 3.5 rad/s`
 /// (200 deg/s, a typical autopilot rate limit).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -137,7 +138,7 @@ pub struct AttitudeController {
 impl Default for AttitudeController {
     fn default() -> Self {
         AttitudeController {
-            k: Vector3::new(8.0, 8.0, 4.0),
+            k: Vector3::new(12.0, 12.0, 4.0),
             omega_max: 3.5,
         }
     }
@@ -351,7 +352,7 @@ mod tests {
         let qd = UnitQuaternion::from_euler_angles(0.1, 0.0, 0.0);
         let cmd = ctl.rate_command(&q, qd.quaternion(), &Vector3::new(f64::NAN, 0.0, 0.0));
         assert_eq!(cmd.status, AttitudeStatus::Ok);
-        assert!((cmd.omega.x - 0.8).abs() < 1e-9, "{}", cmd.omega);
+        assert!((cmd.omega.x - ctl.k.x * 0.1).abs() < 1e-9, "{}", cmd.omega);
         assert!(AttitudeController::new(-1.0, 3.0).is_err());
         let e = AttitudeController::new(5.0, 0.0).unwrap_err();
         assert!(e.to_string().contains("omega_max"));

@@ -70,22 +70,25 @@ pub type Matrix6x15 = SMatrix<f64, 6, 15>;
 ///
 /// | | kp (N/m) | kv (N s/m) | ki (N/(m s)) | natural freq. | damping |
 /// |---|---|---|---|---|---|
-/// | xy | 10.0 | 6.0 | 2.0 | sqrt(kp/m) = 3.54 rad/s | kv/(2 sqrt(kp m)) = 1.06 |
+/// | xy | 16.0 | 10.0 | 4.0 | sqrt(kp/m) = 4.47 rad/s | kv/(2 sqrt(kp m)) = 1.40 |
 /// | z | 10.0 | 5.0 | 4.0 | 3.54 rad/s | 0.88 |
 ///
 /// The horizontal loop is stiffer than the vertical one for the mission's sake: entering
 /// tracking within R_m = 0.07 m of a reference that starts at v_traj = 0.5 m/s, the
-/// vehicle must reach the reference speed before the error grows past R_t = 0.13 m (with
-/// kp.xy = 6, kv.xy = 4 it peaked at 0.130 m and fell back to the approach mode once per
-/// resume; with 10, 6 the peak is 0.117 m).
+/// vehicle must reach the reference speed before the error grows past R_t = 0.13 m. With
+/// kp.xy = 6, kv.xy = 4 the error peaked at 0.130 m and fell back to the approach mode at
+/// nearly every resume; with 10, 6 at two of three resumes on the lawnmower; with 16, 10
+/// (overdamped, so the velocity follows the setpoint within about 0.1 s) at none. The
+/// attitude gain is raised with it (att.k = 12 1/s) to keep the attitude loop about three
+/// times faster than the position loop.
 ///
 /// Well damped, several times faster horizontally than the setpoint generator
-/// (`K_eps` = 0.5 1/s) and 2-3 times slower than the attitude loop (8 rad/s), so the
+/// (`K_eps` = 0.5 1/s) and about 3 times slower than the attitude loop (12 1/s), so the
 /// time-scale separation the paper assumes holds. With a ZOH at `h = 10 ms`, `w_n h < 0.04`:
 /// the sampled loop is practically the continuous one. PD sag in hover at thrust
 /// effectiveness `lambda`: `e_z = m g (1/lambda - 1) / kp.z` = 0.196 m at `lambda = 0.8`
 /// (the altitude the adaptive laws recover). PID: `m s^3 + kv s^2 + kp s + ki` is Hurwitz
-/// iff `kv kp > m ki` (z: 50 > 3.2, xy: 60 > 1.6); the integral pole is near
+/// iff `kv kp > m ki` (z: 50 > 3.2, xy: 160 > 3.2); the integral pole is near
 /// `ki/kp` = 0.4 1/s (z), i.e. the integral takes several seconds to absorb a thrust step
 /// (the "typical autopilot"). `integral_limit` = 5 N per axis (0.64 m g) is above the
 /// 0.35 loss the mission treats as critical (`m g (1/0.65 - 1)` = 4.2 N).
@@ -103,15 +106,15 @@ pub struct PositionGains {
 
 impl PositionGains {
     /// Default `kp.xy` (N/m).
-    pub const KP_XY: f64 = 10.0;
+    pub const KP_XY: f64 = 16.0;
     /// Default `kp.z` (N/m).
     pub const KP_Z: f64 = 10.0;
     /// Default `kv.xy` (N s/m).
-    pub const KV_XY: f64 = 6.0;
+    pub const KV_XY: f64 = 10.0;
     /// Default `kv.z` (N s/m).
     pub const KV_Z: f64 = 5.0;
     /// Default `ki.xy` (N/(m s)).
-    pub const KI_XY: f64 = 2.0;
+    pub const KI_XY: f64 = 4.0;
     /// Default `ki.z` (N/(m s)).
     pub const KI_Z: f64 = 4.0;
     /// Default integral limit (N).
