@@ -9,14 +9,16 @@
 
 use super::fmu_state::{self, Snapshot};
 use super::logger::Logger;
-use super::state_machine::{may_set, Call, MachineState};
+use super::state_machine::{may_set, settable_mask, Call, MachineState};
 use super::status::Status;
 use super::types::{
-    FMI2_DO_STEP_STATUS, FMI2_LAST_SUCCESSFUL_TIME, FMI2_PENDING_STATUS, FMI2_TERMINATED,
+    Fmi2Boolean, FMI2_DO_STEP_STATUS, FMI2_FALSE, FMI2_LAST_SUCCESSFUL_TIME, FMI2_PENDING_STATUS,
+    FMI2_TERMINATED, FMI2_TRUE,
 };
-use crate::model::{Environment, Log, Model, VarType, VariableAccess, VariableInfo};
-use std::any::Any;
+use crate::model::{Causality, Environment, Log, Model, VarType, VariableAccess, VariableInfo};
+use std::any::{Any, TypeId};
 use std::ffi::{c_char, c_int, CString};
+use std::sync::Mutex;
 
 /// An FMU state handed to the master by `fmi2GetFMUstate`.
 pub struct FmuStateBox {
@@ -27,6 +29,105 @@ pub struct FmuStateBox {
 
 /// Marks a live [`FmuStateBox`], so that a pointer the master made up is refused.
 pub const STATE_MAGIC: u64 = 0x5146_4d55_5354_4154;
+
+/// What the set and get paths need to know about a model's variables, computed once per
+/// model type from its generated table: where each value reference is, in which states
+/// its variable may be set ([`settable_mask`], the rules of [`may_set`]), and which Real
+/// variables are outputs (checked for finiteness after every step).
+struct VarTable {
+    /// Per [`VarType`] (in the order Real, Integer, Boolean, String): value reference to
+    /// position in `VariableAccess::variables()`.
+    lookup: [Lookup; 4],
+    /// Per position in `variables()`: the states it may be set in, one bit each.
+    settable: Vec<u8>,
+    /// The Real outputs, and their value references.
+    real_outputs: Vec<&'static VariableInfo>,
+    real_output_vrs: Vec<u32>,
+}
+
+enum Lookup {
+    /// `index[vr]` is the position + 1, 0 for none.
+    Dense(Vec<u16>),
+    /// Sorted (vr, position) pairs, for value references too large to index.
+    Sparse(Vec<(u32, usize)>),
+}
+
+fn type_slot(ty: VarType) -> usize {
+    match ty {
+        VarType::Real => 0,
+        VarType::Integer => 1,
+        VarType::Boolean => 2,
+        VarType::String => 3,
+    }
+}
+
+impl VarTable {
+    fn build(vars: &'static [VariableInfo]) -> VarTable {
+        let lookup = [
+            VarType::Real,
+            VarType::Integer,
+            VarType::Boolean,
+            VarType::String,
+        ]
+        .map(|ty| {
+            let mine: Vec<(u32, usize)> = vars
+                .iter()
+                .enumerate()
+                .filter(|(_, v)| v.ty == ty)
+                .map(|(i, v)| (v.value_reference, i))
+                .collect();
+            let max = mine.iter().map(|(r, _)| *r as usize).max().unwrap_or(0);
+            if max < 4096 && vars.len() < usize::from(u16::MAX) {
+                let mut d = vec![0u16; max + 1];
+                for (r, i) in &mine {
+                    d[*r as usize] = (*i + 1) as u16;
+                }
+                Lookup::Dense(d)
+            } else {
+                let mut s = mine;
+                s.sort_unstable();
+                Lookup::Sparse(s)
+            }
+        });
+        let real_outputs: Vec<&'static VariableInfo> = vars
+            .iter()
+            .filter(|v| v.ty == VarType::Real && v.causality == Causality::Output)
+            .collect();
+        VarTable {
+            lookup,
+            settable: vars.iter().map(settable_mask).collect(),
+            real_output_vrs: real_outputs.iter().map(|v| v.value_reference).collect(),
+            real_outputs,
+        }
+    }
+
+    fn index(&self, ty: VarType, vr: u32) -> Option<usize> {
+        match &self.lookup[type_slot(ty)] {
+            Lookup::Dense(d) => match d.get(vr as usize) {
+                Some(&i) if i > 0 => Some(usize::from(i) - 1),
+                _ => None,
+            },
+            Lookup::Sparse(s) => s
+                .binary_search_by_key(&vr, |(r, _)| *r)
+                .ok()
+                .map(|k| s[k].1),
+        }
+    }
+
+    /// The table of model `M`, built on first use and kept for the life of the process
+    /// (one per model type, so instances share it).
+    fn of<M: Model>() -> &'static VarTable {
+        static TABLES: Mutex<Vec<(TypeId, &'static VarTable)>> = Mutex::new(Vec::new());
+        let id = TypeId::of::<M>();
+        let mut tables = TABLES.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, t)) = tables.iter().find(|(i, _)| *i == id) {
+            return t;
+        }
+        let t: &'static VarTable = Box::leak(Box::new(VarTable::build(M::Vars::variables())));
+        tables.push((id, t));
+        t
+    }
+}
 
 /// The operations the exported functions need, independent of the model type.
 pub trait Component {
@@ -44,11 +145,11 @@ pub trait Component {
     fn reset(&mut self) -> Status;
     fn get_real(&mut self, vr: &[u32], out: &mut [f64]) -> Status;
     fn get_integer(&mut self, vr: &[u32], out: &mut [i32]) -> Status;
-    fn get_boolean(&mut self, vr: &[u32], out: &mut [bool]) -> Status;
+    fn get_boolean(&mut self, vr: &[u32], out: &mut [Fmi2Boolean]) -> Status;
     fn get_string(&mut self, vr: &[u32], out: &mut [*const c_char]) -> Status;
     fn set_real(&mut self, vr: &[u32], values: &[f64]) -> Status;
     fn set_integer(&mut self, vr: &[u32], values: &[i32]) -> Status;
-    fn set_boolean(&mut self, vr: &[u32], values: &[bool]) -> Status;
+    fn set_boolean(&mut self, vr: &[u32], values: &[Fmi2Boolean]) -> Status;
     fn set_string(&mut self, vr: &[u32], values: &[String]) -> Status;
     fn do_step(&mut self, t: f64, h: f64) -> Status;
     fn get_status(&mut self, kind: c_int) -> Status;
@@ -67,6 +168,7 @@ pub trait Component {
 pub struct Instance<M: Model> {
     env: Environment,
     logger: Logger,
+    table: &'static VarTable,
     model: M,
     machine: MachineState,
     time: f64,
@@ -85,6 +187,7 @@ impl<M: Model> Instance<M> {
         Instance {
             env,
             logger,
+            table: VarTable::of::<M>(),
             model,
             machine: MachineState::Instantiated,
             time: 0.0,
@@ -103,25 +206,32 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    fn info(&self, ty: VarType, vr: u32) -> Result<&'static VariableInfo, String> {
-        M::Vars::index_of(ty, vr)
-            .map(|i| &M::Vars::variables()[i])
-            .ok_or_else(|| {
-                format!(
-                    "{} has no {ty:?} variable with value reference {vr}",
-                    M::MODEL_IDENTIFIER
-                )
-            })
+    fn no_variable(ty: VarType, vr: u32) -> String {
+        format!(
+            "{} has no {ty:?} variable with value reference {vr}",
+            M::MODEL_IDENTIFIER
+        )
     }
 
-    fn check_set(
-        &self,
-        ty: VarType,
-        vr: u32,
-        value: Option<f64>,
-    ) -> Result<&'static VariableInfo, String> {
-        let v = self.info(ty, vr)?;
-        may_set(v, self.machine)?;
+    /// Position of the variable in the generated table.
+    fn index(&self, ty: VarType, vr: u32) -> Result<usize, String> {
+        self.table
+            .index(ty, vr)
+            .ok_or_else(|| Self::no_variable(ty, vr))
+    }
+
+    /// Checks that `vr` may be set to `value` now; returns its position.
+    fn check_set(&self, ty: VarType, vr: u32, value: Option<f64>) -> Result<usize, String> {
+        let i = self.index(ty, vr)?;
+        let v = &M::Vars::variables()[i];
+        if self.table.settable[i] & self.machine.bit() == 0 {
+            may_set(v, self.machine)?;
+            return Err(format!(
+                "'{}' cannot be set in state {}",
+                v.name,
+                self.machine.name()
+            ));
+        }
         if let Some(x) = value {
             if !x.is_finite() {
                 return Err(format!("'{}' set to {x}: values must be finite", v.name));
@@ -135,31 +245,29 @@ impl<M: Model> Instance<M> {
                 ));
             }
         }
-        Ok(v)
+        Ok(i)
     }
 
-    fn after_set(&mut self, v: &VariableInfo) {
+    fn after_set(&mut self, i: usize) {
         if self.machine == MachineState::StepComplete
-            && v.causality == crate::model::Causality::Parameter
+            && M::Vars::variables()[i].causality == Causality::Parameter
         {
             self.tunables_changed = true;
         }
     }
 
-    fn get_values<T: Copy>(
+    fn get_values<T: Copy, U>(
         &mut self,
         ty: VarType,
         vr: &[u32],
-        out: &mut [T],
+        out: &mut [U],
         get: impl Fn(&M::Vars, u32) -> Option<T>,
+        convert: impl Fn(T) -> U,
     ) -> Status {
         for (r, o) in vr.iter().zip(out.iter_mut()) {
             match get(self.model.vars(), *r) {
-                Some(x) => *o = x,
-                None => {
-                    let msg = self.info(ty, *r).err().unwrap_or_default();
-                    return self.fail(&msg);
-                }
+                Some(x) => *o = convert(x),
+                None => return self.fail(&Self::no_variable(ty, *r)),
             }
         }
         Status::Ok
@@ -180,12 +288,32 @@ impl<M: Model> Instance<M> {
             }
         }
         for (r, x) in vr.iter().zip(values) {
-            let v = self.info(ty, *r).expect("checked above");
             let done = set(self.model.vars_mut(), *r, *x);
             debug_assert!(done);
-            self.after_set(v);
+            if let Some(i) = self.table.index(ty, *r) {
+                self.after_set(i);
+            }
         }
         Status::Ok
+    }
+
+    /// The first Real output that is NaN or infinite, with its value.
+    fn non_finite_output(&self) -> Option<(&'static str, f64)> {
+        let vars = self.model.vars();
+        // x * 0 is 0 for every finite x and NaN otherwise: one test for all outputs on
+        // the path taken after every step, the search only when it fails.
+        let probe = self
+            .table
+            .real_output_vrs
+            .iter()
+            .fold(0.0, |acc, r| acc + vars.get_real(*r).unwrap_or(0.0) * 0.0);
+        if probe == 0.0 {
+            return None;
+        }
+        self.table.real_outputs.iter().find_map(|v| {
+            let x = vars.get_real(v.value_reference)?;
+            (!x.is_finite()).then_some((v.name, x))
+        })
     }
 
     fn snapshot(&self) -> Snapshot<M> {
@@ -297,14 +425,18 @@ impl<M: Model> Component for Instance<M> {
     fn exit_initialization_mode(&mut self) -> Status {
         let r = self.model.initialize(self.start_time, &mut self.log);
         self.flush();
-        match r {
-            Ok(()) => {
-                self.time = self.start_time;
-                self.machine = MachineState::StepComplete;
-                Status::Ok
-            }
-            Err(e) => self.fail(&format!("fmi2ExitInitializationMode: {e}")),
+        if let Err(e) = r {
+            return self.fail(&format!("fmi2ExitInitializationMode: {e}"));
         }
+        if let Some((name, x)) = self.non_finite_output() {
+            return self.fail(&format!(
+                "fmi2ExitInitializationMode: output '{name}' is {x} at the start time; \
+                 the parameters or start values are outside what the model can compute"
+            ));
+        }
+        self.time = self.start_time;
+        self.machine = MachineState::StepComplete;
+        Status::Ok
     }
 
     fn terminate(&mut self) -> Status {
@@ -324,15 +456,41 @@ impl<M: Model> Component for Instance<M> {
     }
 
     fn get_real(&mut self, vr: &[u32], out: &mut [f64]) -> Status {
-        self.get_values(VarType::Real, vr, out, |v, r| v.get_real(r))
+        let s = self.get_values(VarType::Real, vr, out, |v, r| v.get_real(r), |x| x);
+        if s != Status::Ok {
+            return s;
+        }
+        // Never hand out a NaN or an infinity with fmi2OK: after a failed step the
+        // variables may hold them (the values are then for debugging only).
+        match vr.iter().zip(out.iter()).find(|(_, x)| !x.is_finite()) {
+            None => Status::Ok,
+            Some((r, x)) => {
+                let name = self
+                    .table
+                    .index(VarType::Real, *r)
+                    .map_or("?", |i| M::Vars::variables()[i].name);
+                let msg = format!(
+                    "fmi2GetReal: '{name}' is {x}; the instance cannot provide a valid value \
+                     (state {})",
+                    self.machine.name()
+                );
+                self.fail(&msg)
+            }
+        }
     }
 
     fn get_integer(&mut self, vr: &[u32], out: &mut [i32]) -> Status {
-        self.get_values(VarType::Integer, vr, out, |v, r| v.get_integer(r))
+        self.get_values(VarType::Integer, vr, out, |v, r| v.get_integer(r), |x| x)
     }
 
-    fn get_boolean(&mut self, vr: &[u32], out: &mut [bool]) -> Status {
-        self.get_values(VarType::Boolean, vr, out, |v, r| v.get_boolean(r))
+    fn get_boolean(&mut self, vr: &[u32], out: &mut [Fmi2Boolean]) -> Status {
+        self.get_values(
+            VarType::Boolean,
+            vr,
+            out,
+            |v, r| v.get_boolean(r),
+            |b| if b { FMI2_TRUE } else { FMI2_FALSE },
+        )
     }
 
     fn get_string(&mut self, vr: &[u32], out: &mut [*const c_char]) -> Status {
@@ -340,10 +498,7 @@ impl<M: Model> Component for Instance<M> {
         for r in vr {
             match self.model.vars().get_string(*r) {
                 Some(s) => strings.push(CString::new(s.replace('\0', "")).expect("no NUL")),
-                None => {
-                    let msg = self.info(VarType::String, *r).err().unwrap_or_default();
-                    return self.fail(&msg);
-                }
+                None => return self.fail(&Self::no_variable(VarType::String, *r)),
             }
         }
         for (o, s) in out.iter_mut().zip(&strings) {
@@ -367,13 +522,13 @@ impl<M: Model> Component for Instance<M> {
         )
     }
 
-    fn set_boolean(&mut self, vr: &[u32], values: &[bool]) -> Status {
+    fn set_boolean(&mut self, vr: &[u32], values: &[Fmi2Boolean]) -> Status {
         self.set_values(
             VarType::Boolean,
             vr,
             values,
             |_| None,
-            |v, r, x| v.set_boolean(r, x),
+            |v, r, x| v.set_boolean(r, x != FMI2_FALSE),
         )
     }
 
@@ -384,9 +539,10 @@ impl<M: Model> Component for Instance<M> {
             }
         }
         for (r, x) in vr.iter().zip(values) {
-            let v = self.info(VarType::String, *r).expect("checked above");
             self.model.vars_mut().set_string(*r, x);
-            self.after_set(v);
+            if let Some(i) = self.table.index(VarType::String, *r) {
+                self.after_set(i);
+            }
         }
         Status::Ok
     }
@@ -405,6 +561,17 @@ impl<M: Model> Component for Instance<M> {
                 self.time
             ));
         }
+        if let Some(stop) = self.stop_time {
+            // FMI 2.0, fmi2SetupExperiment: "if the environment tries to compute past
+            // stopTime the FMU has to return fmi2Error".
+            if t + h > stop + 1e-9 * stop.abs().max(1.0) {
+                return self.fail(&format!(
+                    "fmi2DoStep: the step from {t} to {} ends after stopTime = {stop}, set by \
+                     fmi2SetupExperiment",
+                    t + h
+                ));
+            }
+        }
         if self.tunables_changed {
             let r = self.model.parameters_changed(&mut self.log);
             if let Err(e) = r {
@@ -414,13 +581,17 @@ impl<M: Model> Component for Instance<M> {
         }
         let r = self.model.do_step(t, h, &mut self.log);
         self.flush();
-        match r {
-            Ok(()) => {
-                self.time = t + h;
-                Status::Ok
-            }
-            Err(e) => self.fail(&format!("fmi2DoStep at t = {t}: {e}")),
+        if let Err(e) = r {
+            return self.fail(&format!("fmi2DoStep at t = {t}: {e}"));
         }
+        if let Some((name, x)) = self.non_finite_output() {
+            return self.fail(&format!(
+                "fmi2DoStep at t = {t}: output '{name}' is {x} after the step; the inputs or \
+                 parameters are outside what the model can compute"
+            ));
+        }
+        self.time = t + h;
+        Status::Ok
     }
 
     fn get_status(&mut self, kind: c_int) -> Status {

@@ -487,12 +487,7 @@ pub unsafe extern "C" fn fmi2GetBoolean(
             let Some(out) = slice_mut(value, nvr) else {
                 return null_array(i, "fmi2GetBoolean", "value", nvr);
             };
-            let mut b = vec![false; nvr];
-            let s = i.get_boolean(vr, &mut b);
-            for (o, x) in out.iter_mut().zip(&b) {
-                *o = if *x { FMI2_TRUE } else { FMI2_FALSE };
-            }
-            s
+            i.get_boolean(vr, out)
         })
     }
 }
@@ -515,8 +510,7 @@ pub unsafe extern "C" fn fmi2SetBoolean(
             let Some(v) = slice(value, nvr) else {
                 return null_array(i, "fmi2SetBoolean", "value", nvr);
             };
-            let b: Vec<bool> = v.iter().map(|x| *x != FMI2_FALSE).collect();
-            i.set_boolean(vr, &b)
+            i.set_boolean(vr, v)
         })
     }
 }

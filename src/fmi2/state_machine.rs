@@ -28,6 +28,20 @@ impl MachineState {
             Self::Error => "error",
         }
     }
+
+    /// This state as one bit, for the masks of [`settable_mask`].
+    pub fn bit(self) -> u8 {
+        1 << (self as u8)
+    }
+
+    pub const ALL: [MachineState; 6] = [
+        Self::Instantiated,
+        Self::InitializationMode,
+        Self::StepComplete,
+        Self::StepFailed,
+        Self::Terminated,
+        Self::Error,
+    ];
 }
 
 /// An exported function, for the rule of which states it may be called in.
@@ -60,8 +74,9 @@ impl Call {
             Call::SetupExperiment | Call::EnterInitializationMode => s == S::Instantiated,
             Call::ExitInitializationMode => s == S::InitializationMode,
             Call::Terminate => matches!(s, S::StepComplete | S::StepFailed),
-            Call::Get | Call::GetRealOutputDerivatives => !matches!(s, S::Instantiated),
-            Call::GetDirectionalDerivative => !matches!(s, S::Instantiated),
+            Call::Get | Call::GetDirectionalDerivative => !matches!(s, S::Instantiated),
+            // Not in initialization mode either (the table of section 4.2.4).
+            Call::GetRealOutputDerivatives => !matches!(s, S::Instantiated | S::InitializationMode),
             Call::Set | Call::SetRealInputDerivatives => {
                 matches!(s, S::Instantiated | S::InitializationMode | S::StepComplete)
             }
@@ -71,6 +86,16 @@ impl Call {
             Call::GetStatus => matches!(s, S::StepComplete | S::StepFailed | S::Terminated),
         }
     }
+}
+
+/// The states in which `v` may be set (by [`may_set`]), one bit per
+/// [`MachineState::bit`]: the rules evaluated once per variable, so that setting a value
+/// costs a table look-up.
+pub fn settable_mask(v: &VariableInfo) -> u8 {
+    MachineState::ALL
+        .iter()
+        .filter(|s| may_set(v, **s).is_ok())
+        .fold(0, |m, s| m | s.bit())
 }
 
 /// Whether variable `v` may be set in state `s`; the error says why not.
@@ -186,5 +211,41 @@ mod tests {
         assert!(Call::Terminate.allowed_in(S::StepComplete));
         assert!(!Call::Terminate.allowed_in(S::Instantiated));
         assert!(!Call::ExitInitializationMode.allowed_in(S::Instantiated));
+        assert!(!Call::GetRealOutputDerivatives.allowed_in(S::InitializationMode));
+        assert!(Call::GetRealOutputDerivatives.allowed_in(S::Error));
+        assert!(Call::GetDirectionalDerivative.allowed_in(S::InitializationMode));
+    }
+
+    #[test]
+    fn masks_agree_with_the_rules() {
+        let vars = [
+            var(Causality::Input, Variability::Continuous, None),
+            var(
+                Causality::Output,
+                Variability::Continuous,
+                Some(Initial::Calculated),
+            ),
+            var(
+                Causality::Parameter,
+                Variability::Fixed,
+                Some(Initial::Exact),
+            ),
+            var(
+                Causality::Parameter,
+                Variability::Tunable,
+                Some(Initial::Exact),
+            ),
+            var(
+                Causality::Local,
+                Variability::Continuous,
+                Some(Initial::Approx),
+            ),
+        ];
+        for v in &vars {
+            let m = settable_mask(v);
+            for s in MachineState::ALL {
+                assert_eq!(m & s.bit() != 0, may_set(v, s).is_ok(), "{v:?} in {s:?}");
+            }
+        }
     }
 }
