@@ -220,37 +220,61 @@ impl<M: Model> Instance<M> {
             .ok_or_else(|| Self::no_variable(ty, vr))
     }
 
-    /// Checks that `vr` may be set to `value` now; returns its position.
-    fn check_set(&self, ty: VarType, vr: u32, value: Option<f64>) -> Result<usize, String> {
-        let i = self.index(ty, vr)?;
-        let v = &M::Vars::variables()[i];
+    /// Whether `vr` may be set to `value` now: the path every accepted value takes, a
+    /// table look-up and the range checks. [`Self::refusal`] says why not.
+    #[inline]
+    fn settable(&self, ty: VarType, vr: u32, value: Option<f64>) -> bool {
+        let Some(i) = self.table.index(ty, vr) else {
+            return false;
+        };
         if self.table.settable[i] & self.machine.bit() == 0 {
-            may_set(v, self.machine)?;
-            return Err(format!(
+            return false;
+        }
+        match value {
+            None => true,
+            Some(x) => {
+                let v = &M::Vars::variables()[i];
+                x.is_finite() && !v.min.is_some_and(|lo| x < lo) && !v.max.is_some_and(|hi| x > hi)
+            }
+        }
+    }
+
+    /// Why `vr` may not be set to `value` now.
+    #[cold]
+    fn refusal(&self, ty: VarType, vr: u32, value: Option<f64>) -> String {
+        let i = match self.index(ty, vr) {
+            Ok(i) => i,
+            Err(e) => return e,
+        };
+        let v = &M::Vars::variables()[i];
+        if let Err(e) = may_set(v, self.machine) {
+            return e;
+        }
+        match value {
+            Some(x) if !x.is_finite() => {
+                format!("'{}' set to {x}: values must be finite", v.name)
+            }
+            Some(x) => format!(
+                "'{}' set to {x}, outside its range [{}, {}]",
+                v.name,
+                v.min.unwrap_or(f64::NEG_INFINITY),
+                v.max.unwrap_or(f64::INFINITY)
+            ),
+            None => format!(
                 "'{}' cannot be set in state {}",
                 v.name,
                 self.machine.name()
-            ));
+            ),
         }
-        if let Some(x) = value {
-            if !x.is_finite() {
-                return Err(format!("'{}' set to {x}: values must be finite", v.name));
-            }
-            if v.min.is_some_and(|lo| x < lo) || v.max.is_some_and(|hi| x > hi) {
-                return Err(format!(
-                    "'{}' set to {x}, outside its range [{}, {}]",
-                    v.name,
-                    v.min.unwrap_or(f64::NEG_INFINITY),
-                    v.max.unwrap_or(f64::INFINITY)
-                ));
-            }
-        }
-        Ok(i)
     }
 
-    fn after_set(&mut self, i: usize) {
+    /// A set of a tunable parameter in step complete takes effect at the next step.
+    fn after_set(&mut self, ty: VarType, vr: u32) {
         if self.machine == MachineState::StepComplete
-            && M::Vars::variables()[i].causality == Causality::Parameter
+            && self
+                .table
+                .index(ty, vr)
+                .is_some_and(|i| M::Vars::variables()[i].causality == Causality::Parameter)
         {
             self.tunables_changed = true;
         }
@@ -283,16 +307,15 @@ impl<M: Model> Instance<M> {
     ) -> Status {
         // Check every value first, so a refused call changes nothing.
         for (r, x) in vr.iter().zip(values) {
-            if let Err(msg) = self.check_set(ty, *r, as_f64(*x)) {
+            if !self.settable(ty, *r, as_f64(*x)) {
+                let msg = self.refusal(ty, *r, as_f64(*x));
                 return self.fail(&msg);
             }
         }
         for (r, x) in vr.iter().zip(values) {
             let done = set(self.model.vars_mut(), *r, *x);
             debug_assert!(done);
-            if let Some(i) = self.table.index(ty, *r) {
-                self.after_set(i);
-            }
+            self.after_set(ty, *r);
         }
         Status::Ok
     }
@@ -534,15 +557,14 @@ impl<M: Model> Component for Instance<M> {
 
     fn set_string(&mut self, vr: &[u32], values: &[String]) -> Status {
         for r in vr {
-            if let Err(msg) = self.check_set(VarType::String, *r, None) {
+            if !self.settable(VarType::String, *r, None) {
+                let msg = self.refusal(VarType::String, *r, None);
                 return self.fail(&msg);
             }
         }
         for (r, x) in vr.iter().zip(values) {
             self.model.vars_mut().set_string(*r, x);
-            if let Some(i) = self.table.index(VarType::String, *r) {
-                self.after_set(i);
-            }
+            self.after_set(VarType::String, *r);
         }
         Status::Ok
     }
