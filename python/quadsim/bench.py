@@ -68,7 +68,9 @@ def machine() -> list[tuple[str, str]]:
         cosim = "?"
     return [("CPU", cpu), ("Cores available", str(len(os.sched_getaffinity(0)))),
             ("OS", os_name), ("Python", platform.python_version()),
-            ("fmpy", fmpy.__version__), ("libcosimpy", cosim)]
+            ("fmpy", fmpy.__version__), ("libcosimpy", cosim),
+            ("Load average (1, 5, 15 min) at the end",
+             ", ".join(f"{x:.2f}" for x in os.getloadavg()))]
 
 
 # ---------------------------------------------------------------------------------------
@@ -163,7 +165,8 @@ def bench_fmpy(noop: dict[str, Path], steps: int, repeats: int) -> dict:
 # libcosim
 # ---------------------------------------------------------------------------------------
 
-def bench_libcosim(seconds: float) -> dict:
+def bench_libcosim(seconds: float, fmus: dict[str, Path] | None = None) -> dict:
+    """`seconds` of the mission in libcosim, with the packaged FMUs or `fmus`."""
     from fmpy import read_model_description
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -174,11 +177,12 @@ def bench_libcosim(seconds: float) -> dict:
     ex = CosimExecution.from_step_size(step_size=int(round(H * 1e9)))
     obs = CosimObserver.create_last_value()
     ex.add_observer(observer=obs)
+    paths = fmus or {n: fmu_path(n) for n in LOOP}
     idx, md = {}, {}
     for name in LOOP:
-        md[name] = {v.name: v for v in read_model_description(str(fmu_path(name))).modelVariables}
+        md[name] = {v.name: v for v in read_model_description(str(paths[name])).modelVariables}
         idx[name] = ex.add_local_slave(local_slave=CosimLocalSlave(
-            fmu_path=str(fmu_path(name)), instance_name=name))
+            fmu_path=str(paths[name]), instance_name=name))
         assert idx[name] >= 0, f"libcosim could not load {name}"
     connections = 0
     for src, dst in ((LOOP[0], LOOP[1]), (LOOP[1], LOOP[0])):
@@ -266,10 +270,14 @@ def report(f: dict, c: dict | None) -> str:
             f"equal-name connections (`connect_real_variables`, `connect_boolean_variables`), "
             f"a last-value observer, default parameters (circle surveillance, persistent).",
             "",
-            "| simulated | wall clock | real-time factor | per step (both FMUs) |",
-            "|---:|---:|---:|---:|",
+            "| simulated | wall clock | real-time factor | per step (both FMUs) | "
+            "per step, no-op FMUs |",
+            "|---:|---:|---:|---:|---:|",
             f"| {c['seconds']:.0f} s | {c['wall']:.1f} s | **{c['rtf']:.0f}x** | "
-            f"{c['step_us']:.1f} µs |",
+            f"{c['step_us']:.1f} µs | {c['noop_step_us']:.1f} µs |",
+            "",
+            "The no-op column is the same execution over the no-op FMUs (up to 600 s "
+            "simulated): libcosim's own cost per step.",
             "",
             f"At the end: {c['returns']} safe returns, {c['recharges']} recharges, crashed = "
             f"{bool(c['crashed'])}, mission_status = {c['mission_status']}, altitude "
@@ -297,6 +305,8 @@ def main(argv=None) -> int:
         if not args.skip_libcosim:
             print(f"libcosim: {hour:.0f} s mission ...", file=sys.stderr)
             c = bench_libcosim(hour)
+            floor = bench_libcosim(min(hour, 600.0), noop)
+            c["noop_step_us"] = floor["step_us"]
             print(f"libcosim: {hour:.0f} s in {c['wall']:.1f} s, real-time factor "
                   f"{c['rtf']:.0f}, {c['returns']} returns, {c['recharges']} recharges")
     finally:

@@ -21,8 +21,8 @@
 //! 3. **Instructions.** The same replay under `valgrind --tool=callgrind`, collecting only
 //!    inside `fmi2DoStep`: instructions per step, repeatable on a noisy machine. The top
 //!    functions by inclusive cost come from `callgrind_annotate`.
-//! 4. **Memory.** RSS growth over a few hundred initialized instances, and the serialized
-//!    FMU state size.
+//! 4. **Memory.** The heap bytes (counted by this binary's allocator) and the RSS growth
+//!    of a few hundred initialized instances, and the serialized FMU state size.
 //!
 //! Results are printed and written to the `bench:rust` section of `BENCHMARKS.md`
 //! (`python -m quadsim.bench` writes the masters' section).
@@ -37,11 +37,42 @@ use quadfmu::fmi2::{
     fmi2SerializedFMUstateSize, fmi2SetBoolean, fmi2SetFMUstate, fmi2SetReal, fmi2SetupExperiment,
 };
 use quadfmu::model::{Causality, Model, VarType, VariableAccess, VariableInfo};
+use std::alloc::{GlobalAlloc, Layout, System};
 use std::ffi::{c_char, c_int, CStr, CString};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
+
+/// The system allocator, counting the bytes live: the library is linked into this binary,
+/// so every allocation an instance makes is counted (memory per instance, exactly).
+struct Counting;
+
+static LIVE: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: forwards to the system allocator and only adds bookkeeping.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        LIVE.fetch_add(l.size(), Ordering::Relaxed);
+        // SAFETY: the caller's contract, forwarded.
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        LIVE.fetch_sub(l.size(), Ordering::Relaxed);
+        // SAFETY: the caller's contract, forwarded.
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, new: usize) -> *mut u8 {
+        LIVE.fetch_add(new, Ordering::Relaxed);
+        LIVE.fetch_sub(l.size(), Ordering::Relaxed);
+        // SAFETY: the caller's contract, forwarded.
+        unsafe { System.realloc(p, l, new) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
 
 const H: f64 = 0.002;
 const STATUS: [&str; 6] = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"];
@@ -541,7 +572,77 @@ fn time_fmu(
 
 struct Instructions {
     per_step: f64,
+    /// Functions under fmi2DoStep by inclusive cost, per step.
     top: Vec<(f64, String)>,
+    /// Functions by their own (exclusive) cost, per step.
+    own: Vec<(f64, String)>,
+}
+
+/// The functions of a callgrind profile with their cost per step: inclusive (the callees
+/// of fmi2DoStep, its callers skipped) or exclusive.
+fn annotate(out: &Path, inclusive: bool, steps: usize) -> Vec<(f64, String)> {
+    let Ok(o) = Command::new("callgrind_annotate")
+        .arg(format!(
+            "--inclusive={}",
+            if inclusive { "yes" } else { "no" }
+        ))
+        .arg("--threshold=100")
+        .arg("--auto=no")
+        .arg(out)
+        .output()
+    else {
+        return vec![];
+    };
+    let text = String::from_utf8_lossy(&o.stdout);
+    let mut list: Vec<(f64, String)> = vec![];
+    let mut below = !inclusive;
+    for l in text.lines() {
+        // "9,368,271 (100.0%)  file:function [object]"
+        let l = l.trim();
+        let Some((num, rest)) = l.split_once(' ') else {
+            continue;
+        };
+        let Ok(ir) = num.replace(',', "").parse::<f64>() else {
+            continue;
+        };
+        let Some((_, func)) = rest.split_once(')') else {
+            continue;
+        };
+        let func = func.trim();
+        if func.starts_with("PROGRAM TOTALS") {
+            continue;
+        }
+        let func = func.split(" [").next().unwrap_or(func);
+        // "file:function": the file part has no ':', the function part has "::".
+        let b = func.as_bytes();
+        let sep = (0..b.len())
+            .find(|&i| b[i] == b':' && b.get(i + 1) != Some(&b':') && (i == 0 || b[i - 1] != b':'));
+        let func = sep.map_or(func, |i| &func[i + 1..]).trim().to_string();
+        if !below {
+            below = func == "fmi2DoStep";
+            continue;
+        }
+        let caller = func == "main"
+            || func == "(below main)"
+            || func == "fmi2DoStep"
+            || func.starts_with("bench::")
+            || func.starts_with("std::")
+            || func.starts_with("__libc");
+        if func.is_empty() || func.starts_with("0x") || func.contains("???") || caller {
+            continue;
+        }
+        if let Some(e) = list.iter_mut().find(|(_, f)| *f == func) {
+            // The same function from several source files (inlined code): one entry.
+            if !inclusive {
+                e.0 += ir / steps as f64;
+            }
+            continue;
+        }
+        list.push((ir / steps as f64, func));
+    }
+    list.sort_by(|a, b| b.0.total_cmp(&a.0));
+    list.truncate(12);
+    list
 }
 
 /// The child under callgrind: replays a recording once.
@@ -588,42 +689,9 @@ fn callgrind(
         .and_then(|s| s.parse().ok())
         .ok_or_else(|| format!("{}: no summary line", out.display()))?;
     let per_step = total / rec.steps as f64;
-    // Top functions by inclusive cost.
-    let mut top = vec![];
-    if let Ok(o) = Command::new("callgrind_annotate")
-        .args(["--inclusive=yes", "--threshold=100"])
-        .arg(&out)
-        .output()
-    {
-        let s = String::from_utf8_lossy(&o.stdout);
-        for l in s.lines() {
-            let l = l.trim();
-            let Some((num, rest)) = l.split_once(' ') else {
-                continue;
-            };
-            let Ok(ir) = num.replace(',', "").parse::<f64>() else {
-                continue;
-            };
-            let rest = rest.trim();
-            // Lines are "N (pct%)  file:function [object]".
-            let Some(func) = rest.split_once(')').map(|(_, f)| f.trim()) else {
-                continue;
-            };
-            if func.is_empty() || func.starts_with("PROGRAM TOTALS") || func.contains("???") {
-                continue;
-            }
-            let func = func.split_once(':').map(|(_, f)| f).unwrap_or(func);
-            let func = func.split(" [").next().unwrap_or(func).trim().to_string();
-            if top.iter().any(|(_, f): &(f64, String)| *f == func) {
-                continue;
-            }
-            top.push((ir / rec.steps as f64, func));
-            if top.len() == 12 {
-                break;
-            }
-        }
-    }
-    Ok(Instructions { per_step, top })
+    let top = annotate(&out, true, rec.steps);
+    let own = annotate(&out, false, rec.steps);
+    Ok(Instructions { per_step, top, own })
 }
 
 // ---------------------------------------------------------------------------------------
@@ -643,6 +711,7 @@ fn rss_kib() -> f64 {
 }
 
 struct Memory {
+    heap_bytes: f64,
     per_instance_kib: f64,
     state_bytes: usize,
 }
@@ -651,14 +720,15 @@ fn memory(which: Which, res: &Resources, n: usize) -> Result<Memory, String> {
     // One instance first, so one-time costs (file caches, allocator arenas) are paid.
     let first = Inst::new(which, &res.dir(which), "m0")?;
     let state_bytes = first.serialized_size()?;
-    let before = rss_kib();
     let mut all = Vec::with_capacity(n);
+    let (before, live0) = (rss_kib(), LIVE.load(Ordering::Relaxed));
     for k in 0..n {
-        all.push(Inst::new(which, &res.dir(which), &format!("m{k}"))?);
+        all.push(Inst::new(which, &res.dir(which), &format!("m{k:04}"))?);
     }
-    let after = rss_kib();
+    let (after, live1) = (rss_kib(), LIVE.load(Ordering::Relaxed));
     drop(all);
     Ok(Memory {
+        heap_bytes: (live1 - live0) as f64 / n as f64,
         per_instance_kib: (after - before) / n as f64,
         state_bytes,
     })
@@ -773,6 +843,12 @@ fn machine() -> Vec<(String, String)> {
         ("OS".into(), format!("{os}, Linux {kernel}")),
         ("rustc".into(), rustc),
         ("valgrind".into(), valgrind),
+        (
+            "Load average (1, 5, 15 min) at the start".into(),
+            std::fs::read_to_string("/proc/loadavg")
+                .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(", "))
+                .unwrap_or_default(),
+        ),
     ];
     if let Ok(o) = Command::new("git")
         .args(["rev-parse", "--short", "HEAD"])
@@ -840,8 +916,9 @@ fn run(opts: &Options) -> Result<(), String> {
     ));
     md.push_str(
         "| FMU | doStep (ns/step) | spread | set inputs (ns/step) | instructions/step | \
-         target < 1000 ns | memory per instance (KiB RSS) | serialized state (bytes) |\n\
-         |---|---:|---:|---:|---:|---|---:|---:|\n",
+         target < 1000 ns | heap per instance (bytes) | RSS per instance (KiB) | \
+         serialized state (bytes) |\n\
+         |---|---:|---:|---:|---:|---|---:|---:|---:|\n",
     );
     let mut profiles = String::new();
     for (w, rec) in Which::ALL.into_iter().zip(&recs) {
@@ -857,9 +934,9 @@ fn run(opts: &Options) -> Result<(), String> {
         eprintln!("callgrind {} ...", w.name());
         let ins = callgrind(w, &res, &short, &work);
         let m = memory(w, &res, mem_n)?;
-        let (ins_s, top) = match &ins {
-            Ok(i) => (format!("{:.0}", i.per_step), i.top.clone()),
-            Err(e) => (format!("n/a ({e})"), vec![]),
+        let (ins_s, top, own) = match &ins {
+            Ok(i) => (format!("{:.0}", i.per_step), i.top.clone(), i.own.clone()),
+            Err(e) => (format!("n/a ({e})"), vec![], vec![]),
         };
         let verdict = if t.do_step_ns < 1000.0 {
             "met"
@@ -867,36 +944,45 @@ fn run(opts: &Options) -> Result<(), String> {
             "missed"
         };
         let line = format!(
-            "| {} | {:.0} | {:.0}-{:.0} | {:.0} | {} | {verdict} | {:.1} | {} |\n",
+            "| {} | {:.0} | {:.0}-{:.0} | {:.0} | {} | {verdict} | {:.0} | {:.1} | {} |\n",
             w.name(),
             t.do_step_ns,
             t.spread_ns.0,
             t.spread_ns.1,
             t.set_ns,
             ins_s,
+            m.heap_bytes,
             m.per_instance_kib,
             m.state_bytes
         );
         out.push_str(&format!(
-            "{:<15} doStep {:>7.0} ns/step (spread {:.0}-{:.0}, {} x {} steps), set inputs {:>4.0} ns, {} instructions/step, {:.1} KiB/instance, state {} bytes\n",
-            w.name(), t.do_step_ns, t.spread_ns.0, t.spread_ns.1, t.repeats, t.steps, t.set_ns, ins_s, m.per_instance_kib, m.state_bytes
+            "{:<15} doStep {:>7.0} ns/step (spread {:.0}-{:.0}, {} x {} steps), set inputs {:>4.0} ns, {} instructions/step, {:.0} heap bytes/instance ({:.1} KiB RSS), state {} bytes\n",
+            w.name(), t.do_step_ns, t.spread_ns.0, t.spread_ns.1, t.repeats, t.steps, t.set_ns, ins_s, m.heap_bytes, m.per_instance_kib, m.state_bytes
         ));
         md.push_str(&line);
         if !top.is_empty() {
             profiles.push_str(&format!(
-                "\n**{}**: instructions per step by function, inclusive (callgrind_annotate --inclusive=yes)\n\n\
-                 | instructions/step | function |\n|---:|---|\n",
+                "\n**{}**: instructions per step under fmi2DoStep, inclusive \
+                 (`callgrind_annotate --inclusive=yes`) and own (exclusive)\n\n\
+                 | inclusive | function | | own | function |\n|---:|---|---|---:|---|\n",
                 w.name()
             ));
-            for (ir, f) in top.iter().take(10) {
-                profiles.push_str(&format!("| {ir:.0} | `{}` |\n", f.replace('|', "\\|")));
+            for k in 0..top.len().max(own.len()).min(10) {
+                let cell = |v: &[(f64, String)]| {
+                    v.get(k).map_or((String::new(), String::new()), |(ir, f)| {
+                        (format!("{ir:.0}"), format!("`{}`", f.replace('|', "\\|")))
+                    })
+                };
+                let ((a, b), (c, d)) = (cell(&top), cell(&own));
+                profiles.push_str(&format!("| {a} | {b} | | {c} | {d} |\n"));
             }
         }
     }
     md.push_str(&format!(
-        "\nMemory per instance: RSS growth over {mem_n} instances, each instantiated and \
-         initialized, divided by {mem_n}. Serialized state: fmi2SerializedFMUstateSize after \
-         initialization.\n"
+        "\nMemory per instance: {mem_n} instances, each instantiated and initialized; the heap \
+         bytes they hold (counted by this binary's allocator, which the library shares) and \
+         the RSS growth, divided by {mem_n}. Serialized state: fmi2SerializedFMUstateSize \
+         after initialization.\n"
     ));
     md.push_str(&profiles);
     md.push('\n');
