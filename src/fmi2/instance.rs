@@ -160,7 +160,12 @@ pub trait Component {
         reuse: Option<&mut FmuStateBox>,
     ) -> Result<Option<FmuStateBox>, Status>;
     fn set_fmu_state(&mut self, state: &FmuStateBox) -> Status;
-    fn serialize_fmu_state(&mut self, state: &FmuStateBox) -> Result<Vec<u8>, Status>;
+    /// The bytes of `state`; `function` names the exported function in messages.
+    fn serialize_fmu_state(
+        &mut self,
+        function: &str,
+        state: &FmuStateBox,
+    ) -> Result<Vec<u8>, Status>;
     fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<FmuStateBox, Status>;
     fn model_identifier(&self) -> &'static str;
 }
@@ -678,15 +683,20 @@ impl<M: Model> Component for Instance<M> {
         }
     }
 
-    fn serialize_fmu_state(&mut self, state: &FmuStateBox) -> Result<Vec<u8>, Status> {
+    fn serialize_fmu_state(
+        &mut self,
+        function: &str,
+        state: &FmuStateBox,
+    ) -> Result<Vec<u8>, Status> {
         let Some(s) = state.snapshot.downcast_ref::<Snapshot<M>>() else {
             return Err(self.fail(&format!(
-                "fmi2SerializeFMUstate: the state belongs to {}, not to {}",
+                "{function}: the state belongs to {}, not to {}",
                 state.owner,
                 M::MODEL_IDENTIFIER
             )));
         };
-        fmu_state::encode(s, M::MODEL_IDENTIFIER, M::GUID).map_err(|e| self.fail(&e))
+        fmu_state::encode(s, M::MODEL_IDENTIFIER, M::GUID)
+            .map_err(|e| self.fail(&format!("{function}: {e}")))
     }
 
     fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<FmuStateBox, Status> {

@@ -683,7 +683,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
             let Some(size) = size.as_mut() else {
                 return i.fail("fmi2SerializedFMUstateSize: size is a null pointer");
             };
-            match i.serialize_fmu_state(b) {
+            match i.serialize_fmu_state("fmi2SerializedFMUstateSize", b) {
                 Ok(bytes) => {
                     *size = bytes.len();
                     Status::Ok
@@ -711,7 +711,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
                     "fmi2SerializeFMUstate: FMUstate is null or not a state of this library",
                 );
             };
-            let bytes = match i.serialize_fmu_state(b) {
+            let bytes = match i.serialize_fmu_state("fmi2SerializeFMUstate", b) {
                 Ok(bytes) => bytes,
                 Err(s) => return s,
             };

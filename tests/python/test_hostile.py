@@ -718,7 +718,8 @@ def test_fmu_state_pointer_abuse(libs, name):
         r = new(libs, name, STEP)
         n = len(r.messages)
         assert r.call(fn, *args) == ERROR, fn
-        assert f"belongs to {other_name}, not to {name}" in new_error(r, n)
+        why = new_error(r, n)
+        assert f"{fn}: " in why and f"belongs to {other_name}, not to {name}" in why, why
         r.free()
     assert foreign.value is not None  # not overwritten by the refused fmi2GetFMUstate
     assert o.call("fmi2SetFMUstate", foreign) == OK
@@ -857,6 +858,33 @@ def test_resealed_payload_mutations_never_break_the_process(libs, name):
                 assert all(math.isfinite(x) for x in vals)
         r.free()
     assert accepted > 0  # some mutations hit plain numbers and are legitimately accepted
+
+
+def test_a_panic_inside_a_model_is_caught_and_reported(libs):
+    """A state whose checksum is right but whose thrust_max is negative (both copies,
+    the variable and the plant's parameter) passes the restore checks; the next step
+    panics inside the plant (f64::clamp with min > max). The panic does not cross the C
+    boundary: fmi2Error with the panic's message, the error state, and the process goes on
+    (a reset instance steps again)."""
+    fmu = libs["QuadPlant"][0]
+    blob = a_state_blob(libs, "QuadPlant")
+    good = struct.pack("<d", float(fmu.var("thrust_max").start))
+    assert blob.count(good) == 2
+    bad = reseal(blob[:-8].replace(good, struct.pack("<d", -1.0)))
+    r = new(libs, "QuadPlant", INST, instance_name="panic")
+    s, st_ = r.deserialize(bad)
+    assert s == OK, r.errors()
+    assert r.call("fmi2SetFMUstate", st_) == OK
+    r.free_state(st_)
+    n = len(r.messages)
+    assert r.step(H, H) == ERROR
+    why = new_error(r, n)
+    assert "fmi2DoStep: internal error: min > max" in why, why
+    assert r.step(H, H) == ERROR and "not allowed in state error" in r.errors()[-1]
+    assert r.call("fmi2Reset") == OK
+    assert r.setup() == OK and r.call("fmi2EnterInitializationMode") == OK
+    assert r.call("fmi2ExitInitializationMode") == OK
+    assert r.step(0.0, H) == OK
 
 
 # ---------------------------------------------------------------------------------------
