@@ -4,6 +4,20 @@
 //! Errors are always forwarded: a master that turned debug logging off still needs to
 //! know why a call failed. Everything else only when debug logging is on and its category
 //! is enabled.
+//!
+//! Which categories are on:
+//! - `fmi2Instantiate` with `loggingOn = fmi2True`: every category except `logCalls`, the
+//!   trace of every function call. Masters such as libcosim (FMI Library) instantiate with
+//!   `loggingOn` whenever their own log level is verbose, and a message per call costs
+//!   them more than the step itself; the trace is there for whoever asks for it.
+//! - `fmi2SetDebugLogging(fmi2True, 0 categories)`: all of them, `logCalls` included (the
+//!   standard: "all debug messages shall be output").
+//! - `fmi2SetDebugLogging(fmi2True, names)`: exactly those ("only debug messages according
+//!   to the categories argument").
+//! - `fmi2SetDebugLogging(fmi2False, 0 categories)`: none; `(fmi2False, names)`: those off,
+//!   the others as they were.
+//!
+//! An unknown name refuses the whole call and changes nothing.
 
 use super::status::Status;
 use super::types::{CallbackLogger, Fmi2ComponentEnvironment};
@@ -42,18 +56,17 @@ impl Logger {
             environment,
             instance_name: cstring_lossy(instance_name),
             categories,
-            enabled: vec![true; categories.len()],
+            enabled: categories
+                .iter()
+                .map(|c| debug_logging && *c != CAT_CALLS)
+                .collect(),
             debug_logging,
         }
     }
 
-    /// `fmi2SetDebugLogging`: `names` empty means every category.
+    /// `fmi2SetDebugLogging` (see the module docs for what each form enables).
     pub fn set_debug_logging(&mut self, on: bool, names: &[String]) -> Result<(), String> {
-        if names.is_empty() {
-            self.enabled.iter_mut().for_each(|e| *e = on);
-            self.debug_logging = on;
-            return Ok(());
-        }
+        let mut chosen = vec![false; self.categories.len()];
         for n in names {
             let Some(i) = self.categories.iter().position(|c| c == n) else {
                 return Err(format!(
@@ -61,13 +74,22 @@ impl Logger {
                     self.categories.join(", ")
                 ));
             };
-            self.enabled[i] = on;
+            chosen[i] = true;
+        }
+        for (e, c) in self.enabled.iter_mut().zip(&chosen) {
+            *e = match (on, names.is_empty()) {
+                (true, true) => true,
+                (true, false) => *c,
+                (false, true) => false,
+                (false, false) => *e && !*c,
+            };
         }
         self.debug_logging = self.enabled.iter().any(|e| *e);
         Ok(())
     }
 
-    fn enabled(&self, category: &str) -> bool {
+    /// Whether messages of `category` are forwarded (errors always are).
+    pub fn enabled(&self, category: &str) -> bool {
         self.debug_logging
             && self
                 .categories
@@ -116,5 +138,46 @@ impl Logger {
                 msg.as_ptr() as *const c_char,
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CATS: &[&str] = &[CAT_EVENTS, CAT_WARNING, CAT_ERROR, CAT_CALLS];
+
+    fn names(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn logging_on_at_instantiation_leaves_the_call_trace_off() {
+        let l = Logger::new(None, std::ptr::null_mut(), "x", CATS, true);
+        assert!(l.enabled(CAT_EVENTS) && l.enabled(CAT_WARNING));
+        assert!(!l.enabled(CAT_CALLS));
+        let off = Logger::new(None, std::ptr::null_mut(), "x", CATS, false);
+        assert!(CATS.iter().all(|c| !off.enabled(c)));
+    }
+
+    #[test]
+    fn set_debug_logging_forms() {
+        let mut l = Logger::new(None, std::ptr::null_mut(), "x", CATS, false);
+        l.set_debug_logging(true, &names(&[CAT_EVENTS])).unwrap();
+        assert!(l.enabled(CAT_EVENTS) && !l.enabled(CAT_WARNING) && !l.enabled(CAT_CALLS));
+        l.set_debug_logging(true, &[]).unwrap();
+        assert!(CATS.iter().all(|c| l.enabled(c)));
+        l.set_debug_logging(false, &names(&[CAT_CALLS])).unwrap();
+        assert!(!l.enabled(CAT_CALLS) && l.enabled(CAT_EVENTS));
+        let e = l
+            .set_debug_logging(true, &names(&[CAT_CALLS, "nope"]))
+            .unwrap_err();
+        assert!(e.contains("'nope'"), "{e}");
+        assert!(
+            !l.enabled(CAT_CALLS) && l.enabled(CAT_EVENTS),
+            "a refused call changed nothing"
+        );
+        l.set_debug_logging(false, &[]).unwrap();
+        assert!(CATS.iter().all(|c| !l.enabled(c)));
     }
 }

@@ -384,6 +384,30 @@ def test_set_debug_logging_null_arrays_and_null_entries(libs, name):
     assert "not UTF-8" in new_error(r, n)
 
 
+@pytest.mark.parametrize("name", FMUS)
+def test_log_categories_at_instantiation_and_set_debug_logging(libs, name):
+    """loggingOn at instantiation turns on every category but the per-call trace (masters
+    such as libcosim instantiate with loggingOn whenever their own log is verbose);
+    fmi2SetDebugLogging(on, no names) turns on all of them, (on, names) exactly those."""
+    r = new(libs, name, STEP, logging_on=True)
+    assert not [m for _, c, m in r.messages if c == "logCalls"], "call trace on by default"
+    n = len(r.messages)
+    assert r.call("fmi2SetDebugLogging", 1, 0, None) == OK
+    assert r.step(H, H) == OK
+    assert any(c == "logCalls" and "fmi2DoStep in state step complete" in m
+               for _, c, m in r.messages[n:])
+    assert r.call("fmi2SetDebugLogging", 1, 1, strings([b"logEvents"])) == OK
+    n = len(r.messages)  # (the call above is still traced: it was on when it came)
+    assert r.step(2 * H, H) == OK
+    assert all(c in ("logEvents", "logStatusError") for _, c, _ in r.messages[n:]), r.messages[n:]
+    # Logging off at instantiation, then one category asked for: that one only.
+    q = new(libs, name, INST, resource_uri=None)
+    assert q.messages == []  # the missing resource location is a warning, not shown
+    assert q.call("fmi2SetDebugLogging", 1, 1, strings([b"logCalls"])) == OK
+    q.init()
+    assert q.messages and all(c == "logCalls" for _, c, _ in q.messages), q.messages
+
+
 # ---------------------------------------------------------------------------------------
 # Value references, arrays, values
 # ---------------------------------------------------------------------------------------
