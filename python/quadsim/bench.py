@@ -270,14 +270,19 @@ def report(f: dict, c: dict | None) -> str:
             f"equal-name connections (`connect_real_variables`, `connect_boolean_variables`), "
             f"a last-value observer, default parameters (circle surveillance, persistent).",
             "",
-            "| simulated | wall clock | real-time factor | per step (both FMUs) | "
-            "per step, no-op FMUs |",
-            "|---:|---:|---:|---:|---:|",
+            "| simulated | wall clock | real-time factor | per step (both FMUs) |",
+            "|---:|---:|---:|---:|",
             f"| {c['seconds']:.0f} s | {c['wall']:.1f} s | **{c['rtf']:.0f}x** | "
-            f"{c['step_us']:.1f} µs | {c['noop_step_us']:.1f} µs |",
+            f"{c['step_us']:.1f} µs |",
             "",
-            "The no-op column is the same execution over the no-op FMUs (up to 600 s "
-            "simulated): libcosim's own cost per step.",
+            f"Per step in {len(c['real_steps'])} runs of {c['short']:.0f} s each, real and "
+            f"no-op FMUs alternating (libcosim hands every step to worker threads, so on a "
+            f"busy machine a step now and then waits for the scheduler: min and median):",
+            "",
+            "| FMUs | min (µs/step) | median (µs/step) |",
+            "|---|---:|---:|",
+            f"| real | {c['real_steps'][0]:.1f} | {statistics.median(c['real_steps']):.1f} |",
+            f"| no-op | {c['noop_steps'][0]:.1f} | {statistics.median(c['noop_steps']):.1f} |",
             "",
             f"At the end: {c['returns']} safe returns, {c['recharges']} recharges, crashed = "
             f"{bool(c['crashed'])}, mission_status = {c['mission_status']}, altitude "
@@ -305,8 +310,15 @@ def main(argv=None) -> int:
         if not args.skip_libcosim:
             print(f"libcosim: {hour:.0f} s mission ...", file=sys.stderr)
             c = bench_libcosim(hour)
-            floor = bench_libcosim(min(hour, 600.0), noop)
-            c["noop_step_us"] = floor["step_us"]
+            # libcosim hands each step to worker threads: on a busy machine a step waits
+            # for the scheduler now and then, so the per-step figures are the min and the
+            # median of short runs, real and no-op alternating.
+            short = min(hour, 60.0)
+            pairs = [(bench_libcosim(short)["step_us"], bench_libcosim(short, noop)["step_us"])
+                     for _ in range(5)]
+            c["short"] = short
+            c["real_steps"] = sorted(p[0] for p in pairs)
+            c["noop_steps"] = sorted(p[1] for p in pairs)
             print(f"libcosim: {hour:.0f} s in {c['wall']:.1f} s, real-time factor "
                   f"{c['rtf']:.0f}, {c['returns']} returns, {c['recharges']} recharges")
     finally:
