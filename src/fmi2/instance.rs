@@ -6,6 +6,14 @@
 //!
 //! Everything here is safe Rust: the exported functions in `mod.rs` turn pointers into
 //! slices and strings before calling in.
+//!
+//! Values: a set is checked whole before anything is applied (the variable exists with
+//! that type, may be set in this state, is finite and within its min/max), so a refused
+//! call changes nothing. No NaN or infinity is ever reported with fmi2OK: a step (or an
+//! initialization) that leaves a Real output non-finite fails naming the output, and
+//! fmi2GetReal refuses to return one (after a failed step the values are for debugging
+//! only). A step past the `stopTime` given to fmi2SetupExperiment is refused, as the
+//! standard requires.
 
 use super::fmu_state::{self, Snapshot};
 use super::logger::Logger;
