@@ -560,6 +560,11 @@
       description="Disarmed on the pad this long without charge_complete ends the mission (status emergency); 0: wait forever">
       <Real unit="s" min="0" start="0.0"/>
     </ScalarVariable>
+    <!-- 106 -->
+    <ScalarVariable name="adapt.max_axis_error" valueReference="106" causality="parameter" variability="fixed"
+      description="The adaptive law pauses while the measured thrust axis is farther than this from the commanded one (R ~ R_d does not hold)">
+      <Real unit="rad" min="0" start="0.05"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <!-- Outputs are computed in fmi2DoStep (and at initialization) only: none depends

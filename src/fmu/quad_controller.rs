@@ -139,6 +139,7 @@ pub struct ControllerVars {
     pub voltage_critical: f64,
     pub att_k_yaw: f64,
     pub ki_limit: f64,
+    pub adapt_max_axis_error: f64,
     pub resume_radius: f64,
     pub voltage_filter_tau: f64,
     pub charge_timeout: f64,
@@ -315,6 +316,15 @@ impl QuadController {
     }
 }
 
+/// Angle between the measured thrust axis (body -z of `q`) and the desired one (of `q_d`),
+/// rad; `None` for a quaternion that cannot be normalized.
+fn thrust_axis_error(q: &Quaternion<f64>, q_d: &UnitQuaternion<f64>) -> Option<f64> {
+    let q = UnitQuaternion::try_new(*q, 1e-9)?;
+    let a = q * Vector3::z();
+    let b = q_d * Vector3::z();
+    Some(a.dot(&b).clamp(-1.0, 1.0).acos())
+}
+
 fn quat(v: &ControllerVars) -> Quaternion<f64> {
     Quaternion::new(v.att_w, v.att_x, v.att_y, v.att_z)
 }
@@ -399,6 +409,7 @@ impl Model for QuadController {
         let p = Vector3::new(v.pos_x, v.pos_y, v.pos_z);
         let vel = Vector3::new(v.vel_x, v.vel_y, v.vel_z);
         let (on_ground, yaw) = (v.on_ground, v.yaw_sp);
+        let max_axis_error = v.adapt_max_axis_error;
         let l = built(&mut self.inner)?;
         let mi = MissionInputs {
             p,
@@ -439,7 +450,16 @@ impl Model for QuadController {
         l.was_armed = armed;
         let sp = mo.setpoint;
         let (thrust, omega, q_d) = if armed {
-            let adapt = !a.freeze_adaptation && !on_ground;
+            // The estimator's model (thrust lost along the commanded axis) holds only while
+            // the attitude follows its setpoint (R ~ R_d, the paper's assumption): during a
+            // fast tilt the thrust-axis error would be learned as lost thrust, so the law
+            // pauses while the axis is off by more than adapt.max_axis_error.
+            let axis_error = l
+                .q_d_prev
+                .as_ref()
+                .and_then(|qd| thrust_axis_error(&q, qd))
+                .unwrap_or(0.0);
+            let adapt = !a.freeze_adaptation && !on_ground && axis_error <= max_axis_error;
             let po = l.position.update(&p, &vel, &sp.p, &sp.v, &sp.a, h, adapt);
             let q_d = desired_attitude(&po.thrust_dir, yaw);
             let ff = match &l.q_d_prev {

@@ -299,7 +299,7 @@ impl Model for QuadPlant {
         plant.set_extra_loss(extra).map_err(err)
     }
 
-    fn do_step(&mut self, t: f64, h: f64, log: &mut Log) -> Result<(), ModelError> {
+    fn do_step(&mut self, _t: f64, h: f64, log: &mut Log) -> Result<(), ModelError> {
         let inputs = self.inputs();
         let plant = built(&mut self.plant)?;
         self.events.clear();
@@ -315,7 +315,7 @@ impl Model for QuadPlant {
                 _ => log.event(msg),
             }
         }
-        r.map_err(|e| ModelError(format!("t = {t}: {e}")))?;
+        r.map_err(err)?;
         self.write_outputs();
         Ok(())
     }

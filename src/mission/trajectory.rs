@@ -473,6 +473,11 @@ impl Trajectory {
         })
     }
 
+    /// Largest number of lawnmower lanes: the route is built at initialization, and a
+    /// spacing absurdly small for its rectangle must be an error, not an allocation that
+    /// aborts the master's process.
+    pub const MAX_LAWN_LANES: usize = 100_000;
+
     /// A lawnmower over the rectangle with corners `(x0, y0)`, `(x1, y1)`: lanes along x
     /// spaced by `spacing`, turn radius `spacing / 2`. Both sides must be at least `spacing`.
     #[allow(clippy::too_many_arguments)]
@@ -527,7 +532,19 @@ impl Trajectory {
             ));
         }
         let s = spacing;
-        let lanes = ((yb - ya) / s + 1e-9).floor() as usize + 1;
+        let lanes_f = ((yb - ya) / s + 1e-9).floor() + 1.0;
+        if lanes_f > Self::MAX_LAWN_LANES as f64 {
+            return Err(MissionError::param(
+                "lawn.spacing",
+                format!(
+                    "{spacing} m over |y1 - y0| = {} m makes {lanes_f:.3e} lanes, more than the \
+                     limit of {}",
+                    yb - ya,
+                    Self::MAX_LAWN_LANES
+                ),
+            ));
+        }
+        let lanes = lanes_f as usize;
         let mut pts: Vec<V3> = Vec::with_capacity(2 * lanes + 4);
         for k in 0..lanes {
             let y = ya + k as f64 * s;
@@ -838,6 +855,13 @@ mod tests {
         let e = Trajectory::lawnmower(0.0, 0.0, 5.0, 0.0, 1.0, 0.5, -1.5).unwrap_err();
         assert!(e.to_string().contains("degenerate"), "{e}");
         assert!(Trajectory::lawnmower(0.0, 0.0, 5.0, 4.0, 1.0, 0.0, -1.5).is_err());
+        // A spacing absurdly small for its rectangle is refused before anything is built.
+        let e = Trajectory::lawnmower(0.0, 0.0, 1e6, 1e6, 1e-9, 0.5, -1.5).unwrap_err();
+        assert!(
+            e.to_string().contains("lawn.spacing") && e.to_string().contains("lanes"),
+            "{e}"
+        );
+        assert!(Trajectory::lawnmower(0.0, 0.0, 1e6, 1e6, 1e-300, 0.5, -1.5).is_err());
         assert!(Trajectory::circle(0.0, 0.0, 0.0, 0.5, -1.5).is_err());
         assert!(Trajectory::circle(0.0, 0.0, f64::NAN, 0.5, -1.5).is_err());
         assert!(Trajectory::circle(0.0, 0.0, 1.0, 0.5, 1.0).is_err());

@@ -766,6 +766,9 @@ impl Plant {
     /// Checks of a state restored from bytes: finite, normalized attitude, battery states
     /// in [0, 1].
     pub fn validate_state(&self) -> Result<(), String> {
+        self.params
+            .validate()
+            .map_err(|e| format!("the restored parameters are invalid: {e}"))?;
         let finite = self
             .pos
             .iter()

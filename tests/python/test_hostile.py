@@ -1002,8 +1002,8 @@ SPECIAL = [0.0, -0.0, 1.0, -1.0, 0.5, 1e-300, 5e-324, 1e300, -1e300, NAN, INF, -
 KINDS = (F.DO_STEP_STATUS, F.PENDING_STATUS, F.LAST_SUCCESSFUL_TIME, F.TERMINATED, 42)
 #: Parameters left out of random setting. step_max only scales the work of a step (min
 #: 1e-7 s: up to 2e4 internal steps per 2 ms), which other tests cover. lawn.spacing: a
-#: tiny spacing over a large rectangle aborts the process in the model (see
-#: test_lawnmower_with_a_tiny_spacing_is_refused, a known bug outside the FFI layer).
+#: random spacing over a random rectangle builds routes of up to 1e5 lanes, slow for a
+#: random test; test_lawnmower_with_a_tiny_spacing_is_refused covers the extreme.
 NOT_RANDOM = {"step_max", "lawn.spacing"}
 
 
@@ -1394,13 +1394,10 @@ print("status", s, "|".join(r.errors()))
 """
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "model bug, src/mission/trajectory.rs (Trajectory::lawnmower): the number of lines "
-    "(rectangle / lawn.spacing) is not bounded, Vec::with_capacity asks for ~4.8e16 bytes "
-    "and the allocation failure aborts the process; it should refuse the parameters"))
 def test_lawnmower_with_a_tiny_spacing_is_refused(fmus, tmp_path):
-    """A 1000 km square surveyed with lanes 1 nm apart: fmi2ExitInitializationMode must
-    return fmi2Error naming lawn.spacing (run in a child process, since today it aborts)."""
+    """A 1000 km square surveyed with lanes 1 nm apart: fmi2ExitInitializationMode returns
+    fmi2Error naming lawn.spacing (run in a child process: before the lane count was bounded
+    in src/mission/trajectory.rs the allocation aborted the process)."""
     import subprocess
 
     p = subprocess.run([sys.executable, "-c", LAWNMOWER_CHILD,
