@@ -1,4 +1,4 @@
-"""Writes the variable reference of docs/USER_GUIDE.md from modelDescription/*.xml.
+"""Writes the variable reference of README.md from modelDescription/*.xml.
 
 The model descriptions are the single source of every variable; this script renders them
 (name, causality, type, unit, start, range, description; inputs, outputs, then parameters)
@@ -17,7 +17,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-GUIDE = ROOT / "docs" / "USER_GUIDE.md"
+GUIDE = ROOT / "README.md"
 BEGIN = "<!-- BEGIN VARIABLE REFERENCE -->"
 END = "<!-- END VARIABLE REFERENCE -->"
 MODELS = ("QuadPlant", "QuadController", "RintBattery")

@@ -61,3 +61,42 @@ pub fn validate(xml: &Path, schema: &Path) -> Result<(), String> {
         ))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn project() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .parent()
+            .unwrap()
+            .to_path_buf()
+    }
+
+    #[test]
+    fn a_description_that_breaks_the_schema_is_refused_with_xmllints_reason() {
+        let schema = find_schema(&project()).expect("run scripts/bootstrap.sh first");
+        let src = std::fs::read(project().join("modelDescription/RintBattery.xml")).unwrap();
+        let good = fmi_description::packaged_xml(&src).unwrap();
+        let dir = std::env::temp_dir().join(format!("xsd-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let ok = dir.join("good.xml");
+        std::fs::write(&ok, &good).unwrap();
+        validate(&ok, &schema).unwrap();
+        // An attribute the schema does not know, and a causality it does not allow.
+        for (from, to, needle) in [
+            (
+                "<CoSimulation ",
+                "<CoSimulation bogusAttribute=\"1\" ",
+                "bogusAttribute",
+            ),
+            ("causality=\"input\"", "causality=\"sideways\"", "sideways"),
+        ] {
+            let bad = dir.join("bad.xml");
+            std::fs::write(&bad, good.replacen(from, to, 1)).unwrap();
+            let e = validate(&bad, &schema).unwrap_err();
+            assert!(e.contains("does not validate") && e.contains(needle), "{e}");
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}

@@ -884,27 +884,21 @@ def test_resealed_payload_mutations_never_break_the_process(libs, name):
     assert accepted > 0  # some mutations hit plain numbers and are legitimately accepted
 
 
-def test_a_panic_inside_a_model_is_caught_and_reported(libs):
-    """A state whose checksum is right but whose thrust_max is negative (both copies,
-    the variable and the plant's parameter) passes the restore checks; the next step
-    panics inside the plant (f64::clamp with min > max). The panic does not cross the C
-    boundary: fmi2Error with the panic's message, the error state, and the process goes on
-    (a reset instance steps again)."""
+def test_a_restored_state_with_invalid_parameters_is_refused(libs):
+    """A state whose checksum is right but whose thrust_max is negative (both copies, the
+    variable and the plant's parameter). It used to pass the restore checks and make the
+    next step panic inside the plant (f64::clamp with min > max; the panic was caught and
+    reported as fmi2Error). The restore now validates the plant's parameters: the state is
+    refused with fmi2Error naming thrust_max, and a fresh instance is unaffected."""
     fmu = libs["QuadPlant"][0]
     blob = a_state_blob(libs, "QuadPlant")
     good = struct.pack("<d", float(fmu.var("thrust_max").start))
     assert blob.count(good) == 2
     bad = reseal(blob[:-8].replace(good, struct.pack("<d", -1.0)))
-    r = new(libs, "QuadPlant", INST, instance_name="panic")
-    s, st_ = r.deserialize(bad)
-    assert s == OK, r.errors()
-    assert r.call("fmi2SetFMUstate", st_) == OK
-    r.free_state(st_)
-    n = len(r.messages)
-    assert r.step(H, H) == ERROR
-    why = new_error(r, n)
-    assert "fmi2DoStep: internal error: min > max" in why, why
-    assert r.step(H, H) == ERROR and "not allowed in state error" in r.errors()[-1]
+    r = new(libs, "QuadPlant", INST, instance_name="invalid")
+    s, _ = r.deserialize(bad)
+    assert s == ERROR
+    assert any("thrust_max must be > 0, got -1" in m for m in r.errors()), r.errors()
     assert r.call("fmi2Reset") == OK
     assert r.setup() == OK and r.call("fmi2EnterInitializationMode") == OK
     assert r.call("fmi2ExitInitializationMode") == OK
