@@ -13,43 +13,9 @@ use serde::{de::DeserializeOwned, Serialize};
 use std::fmt;
 use std::path::PathBuf;
 
-/// FMI 2.0 base type of a variable.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum VarType {
-    Real,
-    Integer,
-    Boolean,
-    String,
-}
-
-/// FMI 2.0 causality.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Causality {
-    Parameter,
-    CalculatedParameter,
-    Input,
-    Output,
-    Local,
-    Independent,
-}
-
-/// FMI 2.0 variability.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Variability {
-    Constant,
-    Fixed,
-    Tunable,
-    Discrete,
-    Continuous,
-}
-
-/// FMI 2.0 `initial` attribute, with the standard's default applied.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Initial {
-    Exact,
-    Approx,
-    Calculated,
-}
+/// The FMI 2.0 attribute types, shared with the code that reads the descriptions (one
+/// definition for the build script, `fmu_build` and the models).
+pub use fmi_description::{Causality, Initial, VarType, Variability};
 
 /// One row of a generated variable table.
 #[derive(Debug, Clone, Copy, PartialEq)]
