@@ -4,6 +4,9 @@
 - :mod:`quadsim.runner` couples any set of FMUs by equal variable names (or explicit
   connections) and steps them with a Gauss-Seidel or Jacobi master, recording a table.
 - :mod:`quadsim.demo` is the README's main command.
+- :mod:`quadsim.calibration` flies the endurance test with any plant FMU and fits it.
+- :mod:`quadsim.campaign` runs many missions over a grid or random draws on Dask.
+- :mod:`quadsim.bench` measures the masters (fmpy loop against no-op FMUs, libcosim).
 """
 
 from .runner import CoSimulation, Table, run  # noqa: F401
