@@ -469,75 +469,10 @@ getter!(fmi2GetInteger, "fmi2GetInteger", Fmi2Integer, get_integer);
 setter!(fmi2SetReal, "fmi2SetReal", Fmi2Real, set_real);
 setter!(fmi2SetInteger, "fmi2SetInteger", Fmi2Integer, set_integer);
 
-/// # Safety
-/// FMI 2.0 calling contract: arrays of `nvr` elements.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetBoolean(
-    c: Fmi2Component,
-    vr: *const Fmi2ValueReference,
-    nvr: usize,
-    value: *mut Fmi2Boolean,
-) -> Fmi2StatusRaw {
-    // SAFETY: FMI contract for the arrays.
-    unsafe {
-        run(c, "fmi2GetBoolean", Call::Get, |i| {
-            let Some(vr) = slice(vr, nvr) else {
-                return null_array(i, "fmi2GetBoolean", "vr", nvr);
-            };
-            let Some(out) = slice_mut(value, nvr) else {
-                return null_array(i, "fmi2GetBoolean", "value", nvr);
-            };
-            i.get_boolean(vr, out)
-        })
-    }
-}
-
-/// # Safety
-/// FMI 2.0 calling contract: arrays of `nvr` elements.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetBoolean(
-    c: Fmi2Component,
-    vr: *const Fmi2ValueReference,
-    nvr: usize,
-    value: *const Fmi2Boolean,
-) -> Fmi2StatusRaw {
-    // SAFETY: FMI contract for the arrays.
-    unsafe {
-        run(c, "fmi2SetBoolean", Call::Set, |i| {
-            let Some(vr) = slice(vr, nvr) else {
-                return null_array(i, "fmi2SetBoolean", "vr", nvr);
-            };
-            let Some(v) = slice(value, nvr) else {
-                return null_array(i, "fmi2SetBoolean", "value", nvr);
-            };
-            i.set_boolean(vr, v)
-        })
-    }
-}
-
-/// # Safety
-/// FMI 2.0 calling contract: arrays of `nvr` elements. The returned strings stay valid
-/// until the next call on this instance.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetString(
-    c: Fmi2Component,
-    vr: *const Fmi2ValueReference,
-    nvr: usize,
-    value: *mut Fmi2String,
-) -> Fmi2StatusRaw {
-    // SAFETY: FMI contract for the arrays.
-    unsafe {
-        run(c, "fmi2GetString", Call::Get, |i| {
-            let Some(vr) = slice(vr, nvr) else {
-                return null_array(i, "fmi2GetString", "vr", nvr);
-            };
-            let Some(out) = slice_mut(value, nvr) else {
-                return null_array(i, "fmi2GetString", "value", nvr);
-            };
-            i.get_string(vr, out)
-        })
-    }
-}
+getter!(fmi2GetBoolean, "fmi2GetBoolean", Fmi2Boolean, get_boolean);
+setter!(fmi2SetBoolean, "fmi2SetBoolean", Fmi2Boolean, set_boolean);
+// The strings fmi2GetString hands out stay valid until the next call on the instance.
+getter!(fmi2GetString, "fmi2GetString", Fmi2String, get_string);
 
 /// # Safety
 /// FMI 2.0 calling contract: arrays of `nvr` elements, NUL-terminated strings.
