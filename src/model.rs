@@ -47,6 +47,9 @@ pub trait VariableAccess: Sized {
     fn set_boolean(&mut self, vr: u32, value: bool) -> bool;
     fn get_string(&self, vr: u32) -> Option<&str>;
     fn set_string(&mut self, vr: u32, value: &str) -> bool;
+    /// True when every Real output is finite (one expression over the fields, for the
+    /// check after every step; the search for the offending one is the FFI layer's).
+    fn real_outputs_finite(&self) -> bool;
 
     /// The variable named `name`, for tests and tools.
     fn info(name: &str) -> Option<&'static VariableInfo> {

@@ -6,7 +6,7 @@
 //! `start()` (a struct literal) and once in an exhaustive pattern, so a variable without a
 //! field and a field without a variable both fail the build.
 
-use crate::{ModelDescription, ScalarVariable, VarType};
+use crate::{Causality, ModelDescription, ScalarVariable, VarType};
 use std::fmt::Write;
 
 fn rust_start(v: &ScalarVariable) -> String {
@@ -211,6 +211,21 @@ pub fn generate_rust(md: &ModelDescription, guid: &str, struct_name: &str) -> St
         writeln!(w, "        }}").unwrap();
         writeln!(w, "    }}").unwrap();
     }
+    // One expression over the Real outputs: x * 0 is 0 for a finite x and NaN otherwise,
+    // so the sum is 0 exactly when every output is finite (no branch per output).
+    let outputs: Vec<String> = md
+        .variables
+        .iter()
+        .filter(|v| v.ty == VarType::Real && v.causality == Causality::Output)
+        .map(|v| format!("self.{} * 0.0", v.field_name()))
+        .collect();
+    writeln!(w, "    fn real_outputs_finite(&self) -> bool {{").unwrap();
+    if outputs.is_empty() {
+        writeln!(w, "        true").unwrap();
+    } else {
+        writeln!(w, "        (0.0 + {}) == 0.0", outputs.join(" + ")).unwrap();
+    }
+    writeln!(w, "    }}").unwrap();
     writeln!(w, "}}").unwrap();
 
     writeln!(

@@ -48,9 +48,8 @@ struct VarTable {
     lookup: [Lookup; 4],
     /// Per position in `variables()`: the states it may be set in, one bit each.
     settable: Vec<u8>,
-    /// The Real outputs, and their value references.
+    /// The Real outputs (to name the one that is not finite).
     real_outputs: Vec<&'static VariableInfo>,
-    real_output_vrs: Vec<u32>,
 }
 
 enum Lookup {
@@ -104,7 +103,6 @@ impl VarTable {
         VarTable {
             lookup,
             settable: vars.iter().map(settable_mask).collect(),
-            real_output_vrs: real_outputs.iter().map(|v| v.value_reference).collect(),
             real_outputs,
         }
     }
@@ -336,14 +334,9 @@ impl<M: Model> Instance<M> {
     /// The first Real output that is NaN or infinite, with its value.
     fn non_finite_output(&self) -> Option<(&'static str, f64)> {
         let vars = self.model.vars();
-        // x * 0 is 0 for every finite x and NaN otherwise: one test for all outputs on
-        // the path taken after every step, the search only when it fails.
-        let probe = self
-            .table
-            .real_output_vrs
-            .iter()
-            .fold(0.0, |acc, r| acc + vars.get_real(*r).unwrap_or(0.0) * 0.0);
-        if probe == 0.0 {
+        // One generated test for all outputs on the path taken after every step; the
+        // search by value reference only when it fails.
+        if vars.real_outputs_finite() {
             return None;
         }
         self.table.real_outputs.iter().find_map(|v| {
