@@ -133,12 +133,58 @@ impl RintParams {
     /// Open-circuit voltage, eq. (7) with the erratum-3 linear term; SOE clamped to [0, 1].
     pub fn ocv(&self, soe: f64) -> f64 {
         let s = soe.clamp(0.0, 1.0);
-        self.v_l + self.k_soe * s + self.lambda_b * (-self.gamma * s).exp()
+        self.v_l + self.k_soe * s + self.knee(s)
+    }
+
+    /// The knee term `lambda_b exp(-gamma s)` of eq. (7) at a clamped SOE `s`.
+    fn knee(&self, s: f64) -> f64 {
+        self.lambda_b * (-self.gamma * s).exp()
     }
 
     /// E_crit in joules.
     pub fn energy_j(&self) -> f64 {
         3600.0 * self.energy_wh
+    }
+}
+
+/// Largest `|gamma (s - s0)|` for which [`OcvNear::at`] uses the expansion.
+const NEAR_X_MAX: f64 = 1e-3;
+
+/// Eq. (7) at SOE values near a reference `s0`, without an `exp` per call: the RK4 stages of
+/// one internal step differ in SOE by about 1e-6.
+///
+/// `lambda_b exp(-gamma s) = knee(s0) exp(-x)`, `x = gamma (s - s0)`; for `|x| <= 1e-3` the
+/// Taylor series to fourth order, `exp(-x) = 1 - x (1 - x (1/2 - x (1/6 - x / 24)))`, leaves
+/// a remainder below `x^5 / 120 = 8.4e-18` relative: eq. (7) to rounding. Farther from `s0`
+/// the exponential is evaluated. SOE is clamped to [0, 1] as in [`RintParams::ocv`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OcvNear {
+    s0: f64,
+    knee0: f64,
+}
+
+impl OcvNear {
+    /// The reference at SOE `s0`.
+    pub fn new(params: &RintParams, s0: f64) -> Self {
+        let s0 = s0.clamp(0.0, 1.0);
+        OcvNear {
+            s0,
+            knee0: params.knee(s0),
+        }
+    }
+
+    /// U_oc at SOE `soe`, V (`params` must be those the reference was built with).
+    pub fn at(&self, params: &RintParams, soe: f64) -> f64 {
+        let s = soe.clamp(0.0, 1.0);
+        let x = params.gamma * (s - self.s0);
+        let knee = if x == 0.0 {
+            self.knee0
+        } else if x.abs() <= NEAR_X_MAX {
+            self.knee0 * (1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0 - x / 24.0))))
+        } else {
+            params.knee(s)
+        };
+        params.v_l + params.k_soe * s + knee
     }
 }
 
@@ -240,7 +286,18 @@ impl RintBattery {
 
     /// Operating point at state-of-energy `soe` (an RK stage value) and the current R0.
     pub fn electrical_at(&self, soe: f64, p_demand: f64) -> Electrical {
-        operating_point(self.params.ocv(soe), self.r0, p_demand, soe <= 0.0)
+        self.electrical_with_ocv(self.params.ocv(soe), soe, p_demand)
+    }
+
+    /// Operating point at SOE `soe` whose open-circuit voltage `ocv` the caller has
+    /// computed (once for several demands, or by [`OcvNear`]).
+    pub fn electrical_with_ocv(&self, ocv: f64, soe: f64, p_demand: f64) -> Electrical {
+        operating_point(ocv, self.r0, p_demand, soe <= 0.0)
+    }
+
+    /// An [`OcvNear`] reference at SOE `s0` for this battery's parameters.
+    pub fn ocv_near(&self, s0: f64) -> OcvNear {
+        OcvNear::new(&self.params, s0)
     }
 
     /// (dSOE/dt, dSOC/dt, operating point) at stage values `soe` for demand `p_demand`,
@@ -349,6 +406,29 @@ mod tests {
         for i in 0..100 {
             let s = i as f64 / 100.0;
             assert!(p.ocv(s + 0.01) > p.ocv(s));
+        }
+    }
+
+    #[test]
+    fn ocv_near_a_reference_is_eq7_to_rounding() {
+        for gamma in [10.0, 0.5, 200.0] {
+            let p = RintParams {
+                gamma,
+                ..RintParams::default()
+            };
+            for &s0 in &[1.0, 0.6, 0.2, 0.01, 0.0] {
+                let near = OcvNear::new(&p, s0);
+                assert_eq!(near.at(&p, s0), p.ocv(s0));
+                // Inside the expansion (|gamma d| <= 1e-3) and outside it (exp evaluated).
+                for &d in &[1e-9, -3e-7, 2e-5, -1e-4, 4e-3, -0.05, 0.3] {
+                    let s = s0 + d;
+                    let (got, want) = (near.at(&p, s), p.ocv(s));
+                    assert!(
+                        (got - want).abs() <= 4.0 * f64::EPSILON * want,
+                        "gamma {gamma} s0 {s0} d {d}: {got} vs {want}"
+                    );
+                }
+            }
         }
     }
 

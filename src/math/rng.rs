@@ -12,16 +12,19 @@
 //! - xoshiro256**: `result = rotl(s1 * 5, 7) * 9; t = s1 << 17; s2 ^= s0; s3 ^= s1;
 //!   s1 ^= s2; s0 ^= s3; s2 ^= t; s3 = rotl(s3, 45)`.
 //! - [`Rng::next_f64`] = `(next_u64() >> 11) * 2^-53`, uniform in [0, 1).
-//! - [`Rng::normal`] (Box-Muller, cosine branch only, no cached second value):
-//!   `u1 = 1 - next_f64()` (in (0, 1]), `u2 = next_f64()`,
-//!   `n = sqrt(-2 ln u1) * cos(2 pi u2)`.
+//! - [`Rng::normal`] (Marsaglia's polar method, both values of a pair used): if a value is
+//!   held from the previous call, return it and hold none. Otherwise repeat
+//!   `u = 2 next_f64() - 1`, `v = 2 next_f64() - 1`, `s = u^2 + v^2` until `0 < s < 1`;
+//!   with `m = sqrt(-2 ln(s) / s)` return `u m` and hold `v m` for the next call.
+//!   (One `ln` and one `sqrt` per two normals, no trigonometric function.)
 
 use serde::{Deserialize, Serialize};
 
-/// xoshiro256** state.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+/// xoshiro256** state, and the second normal of the last polar pair.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Rng {
     s: [u64; 4],
+    spare: Option<f64>,
 }
 
 fn splitmix64(state: &mut u64) -> u64 {
@@ -42,7 +45,7 @@ impl Rng {
             splitmix64(&mut sm),
             splitmix64(&mut sm),
         ];
-        Rng { s }
+        Rng { s, spare: None }
     }
 
     /// Next raw 64-bit output of xoshiro256**.
@@ -64,11 +67,23 @@ impl Rng {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
-    /// Standard normal N(0, 1) by Box-Muller (cosine branch; always finite).
+    /// Standard normal N(0, 1) by Marsaglia's polar method (always finite).
     pub fn normal(&mut self) -> f64 {
-        let u1 = 1.0 - self.next_f64(); // (0, 1]: ln(u1) is finite
-        let u2 = self.next_f64();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        loop {
+            let u = 2.0 * self.next_f64() - 1.0;
+            let v = 2.0 * self.next_f64() - 1.0;
+            let s = u * u + v * v;
+            // 0 < s < 1: ln(s) finite and negative; s >= 2^-106 because u, v are multiples
+            // of 2^-52, so m is finite too.
+            if s > 0.0 && s < 1.0 {
+                let m = (-2.0 * s.ln() / s).sqrt();
+                self.spare = Some(v * m);
+                return u * m;
+            }
+        }
     }
 }
 
@@ -121,11 +136,34 @@ mod tests {
     }
 
     #[test]
+    fn normal_pairs_have_the_gaussian_shape_and_no_correlation() {
+        // Both values of each polar pair are used: check the tails, the fourth moment and
+        // the correlation of consecutive draws (within a pair and across pairs).
+        let mut r = Rng::new(99);
+        let n = 200_000;
+        let z: Vec<f64> = (0..n).map(|_| r.normal()).collect();
+        let nf = n as f64;
+        let tail = z.iter().filter(|x| x.abs() > 1.959964).count() as f64 / nf;
+        let m4 = z.iter().map(|x| x.powi(4)).sum::<f64>() / nf;
+        let lag = |k: usize| z.iter().zip(&z[k..]).map(|(a, b)| a * b).sum::<f64>() / nf;
+        // Standard errors: tail fraction 0.0005, fourth moment 0.022, lag products 0.0022.
+        assert!((tail - 0.05).abs() < 0.003, "P(|z| > 1.96) = {tail}");
+        assert!((m4 - 3.0).abs() < 0.12, "E z^4 = {m4}");
+        assert!(
+            lag(1).abs() < 0.012 && lag(2).abs() < 0.012,
+            "{} {}",
+            lag(1),
+            lag(2)
+        );
+    }
+
+    #[test]
     fn serde_round_trip_continues_identically() {
         let mut r = Rng::new(1234);
         for _ in 0..17 {
             r.next_u64();
         }
+        r.normal(); // hold the second value of a pair: it is part of the state
         let json = serde_json::to_string(&r).unwrap();
         let mut r2: Rng = serde_json::from_str(&json).unwrap();
         for _ in 0..100 {

@@ -15,14 +15,65 @@ pub const LAPSE: f64 = 0.0065;
 /// `g0 M / (R L) - 1`.
 pub const DENSITY_EXPONENT: f64 = 4.255_876;
 
-/// Air density at altitude `h` (m above the ground), kg/m^3.
-pub fn density(h: f64) -> f64 {
-    let h = if h.is_nan() {
+/// The altitude the formula is evaluated at: `h` clamped to [0, 11000] m, NaN read as 0.
+fn clamp_altitude(h: f64) -> f64 {
+    if h.is_nan() {
         0.0
     } else {
         h.clamp(0.0, 11_000.0)
-    };
-    RHO0 * (1.0 - LAPSE * h / T0).powf(DENSITY_EXPONENT)
+    }
+}
+
+/// Air density at altitude `h` (m above the ground), kg/m^3.
+pub fn density(h: f64) -> f64 {
+    RHO0 * (1.0 - LAPSE * clamp_altitude(h) / T0).powf(DENSITY_EXPONENT)
+}
+
+/// Largest `|e|` for which [`DensityNear::at`] uses the expansion (|h - h0| up to ~0.44 m).
+const NEAR_E_MAX: f64 = 1e-5;
+
+/// [`density`] at altitudes near a reference `h0`, without a `powf` per call: the RK4 stages
+/// of one internal step are millimetres apart.
+///
+/// With `b(h) = 1 - L h / T0`, `rho(h0 + d) = rho(h0) (1 - e)^n`, `e = L d / (T0 b(h0))`. For
+/// `|e| <= 1e-5` the binomial series to third order,
+/// `(1 - e)^n = 1 - e (n - e (C(n,2) - e C(n,3)))`, leaves a remainder below
+/// `C(n,4) e^4 = 1.6e-20` relative: the result is the exact formula to rounding. Farther
+/// from `h0` the exact formula is evaluated. Altitudes are clamped as in [`density`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DensityNear {
+    h0: f64,
+    rho0: f64,
+    /// `L / (T0 b(h0))`, per metre.
+    scale: f64,
+}
+
+impl DensityNear {
+    /// The reference at altitude `h0` (the exact density there).
+    pub fn new(h0: f64) -> Self {
+        let h0 = clamp_altitude(h0);
+        DensityNear {
+            h0,
+            rho0: density(h0),
+            scale: LAPSE / (T0 - LAPSE * h0),
+        }
+    }
+
+    /// The density at altitude `h`, kg/m^3.
+    pub fn at(&self, h: f64) -> f64 {
+        let h = clamp_altitude(h);
+        if h == self.h0 {
+            return self.rho0;
+        }
+        let e = (h - self.h0) * self.scale;
+        if e.abs() > NEAR_E_MAX {
+            return density(h);
+        }
+        const N: f64 = DENSITY_EXPONENT;
+        const C2: f64 = N * (N - 1.0) / 2.0;
+        const C3: f64 = N * (N - 1.0) * (N - 2.0) / 6.0;
+        self.rho0 * (1.0 - e * (N - e * (C2 - e * C3)))
+    }
 }
 
 #[cfg(test)]
@@ -51,5 +102,26 @@ mod tests {
         assert_eq!(density(-5.0), 1.225);
         assert_eq!(density(1e9), density(11000.0));
         assert_eq!(density(f64::NAN), 1.225);
+    }
+
+    #[test]
+    fn expansion_near_a_reference_is_the_formula_to_rounding() {
+        for &h0 in &[0.0, 0.7, 3.0, 120.0, 4000.0, 10_999.9] {
+            let near = DensityNear::new(h0);
+            assert_eq!(near.at(h0), density(h0));
+            // Inside the expansion (|d| < 0.44 m) and outside it (exact formula).
+            for &d in &[1e-9, -1e-6, 1e-3, -4e-3, 0.05, -0.3, 0.43, 0.5, -2.0, 50.0] {
+                let (got, want) = (near.at(h0 + d), density(h0 + d));
+                assert!(
+                    ((got - want) / want).abs() <= 4.0 * f64::EPSILON,
+                    "h0 {h0} d {d}: {got} vs {want}"
+                );
+            }
+        }
+        // The clamps apply before the expansion: below the ground is the ground.
+        let ground = DensityNear::new(0.0);
+        assert_eq!(ground.at(-0.001), RHO0);
+        assert_eq!(ground.at(f64::NAN), RHO0);
+        assert_eq!(DensityNear::new(11_000.0).at(11_000.2), density(11_000.0));
     }
 }

@@ -38,9 +38,10 @@
 //!    `A = rotor.count pi rotor.radius^2`, `v_h = sqrt(T / (2 rho A))`, `V_perp = v . n`,
 //!    `V_par = |v - V_perp n|`; induced velocity `v_i` from
 //!    `v_i = v_h^2 / sqrt(V_par^2 + (V_perp + v_i)^2)`, solved by Newton on the axial flow
-//!    `u = v_i + V_perp`: `F(u) = (u - V_perp) sqrt(V_par^2 + u^2) - v_h^2`, start
-//!    `u = max(0, V_perp) + v_h`, `u -= F/F'` with
-//!    `F' = sqrt(V_par^2 + u^2) + (u - V_perp) u / sqrt(V_par^2 + u^2)`, stop when
+//!    `u = v_i + V_perp`: `G(u) = (u - V_perp)^2 (V_par^2 + u^2) - v_h^4` (the equation
+//!    squared), start `u = max(0, V_perp) + v_h` (or, for the RK4 stages 2-4, the root at
+//!    the stage 1 of the same internal step), `u -= G/G'` with
+//!    `G' = 2 (u - V_perp) (V_par^2 + u^2 + u (u - V_perp))`, stop when
 //!    `|du| <= 1e-12 (1 + |u|)` or after 50 iterations, then
 //!    `v_i = max(u, max(0, V_perp)) - V_perp` (>= 0); if `V_perp < 0` and
 //!    `-V_perp V_par >= v_h^2`, `v_i = -V_perp` (u = 0, no normal-state root).
@@ -111,11 +112,14 @@
 //!    `charge_complete` cleared if armed, event), omega = omega_cmd when there is no lag.
 //! 3. Classic RK4 on the 15-vector (p, v, q, omega, SOE, SOC) with R0 and the inputs
 //!    held: `k1 = f(x0)`, `k2 = f(x0 + hs/2 k1)`, `k3 = f(x0 + hs/2 k2)`,
-//!    `k4 = f(x0 + hs k3)`, `x = x0 + hs/6 (k1 + 2 k2 + 2 k3 + k4)`.
+//!    `k4 = f(x0 + hs k3)`, `x = x0 + hs/6 (k1 + 2 k2 + 2 k3 + k4)`. In stages 2-4 the
+//!    density and `exp(-gamma SOE)` are series expansions about their values at x0 (the
+//!    formulas to rounding: [`atmosphere::DensityNear`], [`crate::battery::rint::OcvNear`]),
+//!    and the induced-velocity iteration starts from the root at x0.
 //! 4. q normalised (sign chosen so that w >= 0). SOE, SOC clamped to [0, 1]. R0 by
 //!    Euler-Maruyama of eq. (5): `R0 <- max(R0 + r0_drift hs + r0_sigma sqrt(hs) N,
 //!    r0_init)`, N one standard normal of the generator ([`crate::math::rng`]:
-//!    xoshiro256** seeded by SplitMix64, Box-Muller cosine branch), no draw if
+//!    xoshiro256** seeded by SplitMix64, Marsaglia's polar method), no draw if
 //!    `r0_sigma = 0`. (External mode: none of this.)
 //! 5. Touchdown if airborne and z > 0: speed = |v|, z = 0, v = 0, omega = 0, attitude
 //!    levelled keeping the yaw, on_ground. Crash (`crashed`, stays down for good, no more

@@ -6,11 +6,17 @@
 //! - `A = rotor.count * pi * rotor.radius^2`, `v_h = sqrt(T / (2 rho A))`;
 //! - `V_perp = v . n` (climb along the thrust axis positive), `V_par = |v - V_perp n|`;
 //! - induced velocity `v_i`: the root of `v_i = v_h^2 / sqrt(V_par^2 + (V_perp + v_i)^2)` in
-//!   the normal working state. Written for the total axial flow `u = v_i + V_perp`:
-//!   `F(u) = (u - V_perp) sqrt(V_par^2 + u^2) - v_h^2 = 0` on `u >= max(0, V_perp)`, where F
-//!   is increasing and convex. Newton from `u_0 = max(0, V_perp) + v_h` (where `F >= 0`)
-//!   therefore decreases monotonically to the root; stop when the step is below
-//!   `1e-12 (1 + |u|)` or after 50 iterations (3-6 in practice). If `V_perp < 0` and
+//!   the normal working state. Written for the total axial flow `u = v_i + V_perp` and
+//!   squared (both sides are >= 0 there), it is the root on `u >= max(0, V_perp)` of the
+//!   polynomial `G(u) = (u - V_perp)^2 (V_par^2 + u^2) - v_h^4`, with
+//!   `G' = 2 (u - V_perp) (V_par^2 + u^2 + u (u - V_perp))` and
+//!   `G'' = 2 (V_par^2 + u^2) + 8 u (u - V_perp) + 2 (u - V_perp)^2`: G is increasing and
+//!   convex there, so Newton (`u -= G / G'`, no square root) from `u_0 = max(0, V_perp) + v_h`
+//!   (where `G >= 0`) decreases monotonically to the root; stop when the step is below
+//!   `1e-12 (1 + |u|)` or after 50 iterations (3-6 in practice). A caller that knows the
+//!   root of a nearby problem (the RK4 stages of one internal step) may start from it
+//!   instead ([`power_from`]): a start left of the root is sent right of it by the first
+//!   step (convexity), and the iteration goes on monotonically. If `V_perp < 0` and
 //!   `-V_perp V_par >= v_h^2` (fast descent, windmill-brake region, no normal-state root) the
 //!   flow is taken as `u = 0` (`v_i = -V_perp`): induced power 0, continuous at the boundary;
 //! - induced power `P_i = T u / figure_of_merit` (includes the climb power `T V_perp`);
@@ -99,6 +105,9 @@ pub struct PowerBreakdown {
     pub v_h: f64,
     /// Induced velocity v_i, m/s.
     pub v_i: f64,
+    /// Total axial flow `u = v_i + V_perp`, m/s (a start for [`power_from`]; 0 with no
+    /// thrust).
+    pub flow: f64,
     /// P_i, W (shaft).
     pub induced: f64,
     /// P_0, W (shaft).
@@ -112,6 +121,12 @@ pub struct PowerBreakdown {
 /// Induced velocity v_i for hover induced velocity `v_h >= 0`, in-plane speed `v_par >= 0`
 /// and axial speed `v_perp` (climb positive). See the module docs for the method.
 pub fn induced_velocity(v_h: f64, v_par: f64, v_perp: f64) -> f64 {
+    induced_velocity_from(v_h, v_par, v_perp, f64::NAN)
+}
+
+/// [`induced_velocity`] with Newton started from the axial flow `start` when it is above
+/// `max(0, v_perp)` (otherwise, NaN included, from the module's `u_0`).
+pub fn induced_velocity_from(v_h: f64, v_par: f64, v_perp: f64, start: f64) -> f64 {
     if v_h.is_nan() || v_h <= 0.0 {
         return 0.0;
     }
@@ -121,12 +136,15 @@ pub fn induced_velocity(v_h: f64, v_par: f64, v_perp: f64) -> f64 {
     if b < 0.0 && -b * v_par >= vh2 {
         return -b; // u = 0: windmill-brake region
     }
-    let mut u = b.max(0.0) + v_h;
+    let lo = b.max(0.0);
+    let mut u = if start > lo { start } else { lo + v_h };
+    let vh4 = vh2 * vh2;
     for _ in 0..50 {
-        let s = (a2 + u * u).sqrt();
-        let f = (u - b) * s - vh2;
-        let df = s + (u - b) * u / s;
-        let du = f / df;
+        let s2 = a2 + u * u;
+        let ub = u - b;
+        let g = ub * ub * s2 - vh4;
+        let dg = 2.0 * ub * (s2 + u * ub);
+        let du = g / dg;
         u -= du;
         if du.abs() <= 1e-12 * (1.0 + u.abs()) {
             break;
@@ -144,10 +162,24 @@ pub fn power(
     vel: &Vector3<f64>,
     axis_up: &Vector3<f64>,
 ) -> PowerBreakdown {
+    power_from(p, thrust, rho, vel, axis_up, f64::NAN)
+}
+
+/// [`power`] with the induced-velocity iteration started from the axial flow `start` (see
+/// [`induced_velocity_from`]): the same root, found in fewer steps from a nearby one.
+pub fn power_from(
+    p: &PowerParams,
+    thrust: f64,
+    rho: f64,
+    vel: &Vector3<f64>,
+    axis_up: &Vector3<f64>,
+    start: f64,
+) -> PowerBreakdown {
     if thrust.is_nan() || thrust <= 0.0 {
         return PowerBreakdown {
             v_h: 0.0,
             v_i: 0.0,
+            flow: 0.0,
             induced: 0.0,
             profile: 0.0,
             parasite: 0.0,
@@ -157,7 +189,7 @@ pub fn power(
     let v_h = (thrust / (2.0 * rho * p.disk_area())).sqrt();
     let v_perp = vel.dot(axis_up);
     let v_par = (vel - axis_up * v_perp).norm();
-    let v_i = induced_velocity(v_h, v_par, v_perp);
+    let v_i = induced_velocity_from(v_h, v_par, v_perp, start);
     let induced = (thrust * (v_i + v_perp) / p.figure_of_merit).max(0.0);
     let mu = v_par / p.tip_speed;
     let profile = p.profile_fraction * thrust * v_h * (1.0 + 4.65 * mu * mu);
@@ -167,6 +199,7 @@ pub fn power(
     PowerBreakdown {
         v_h,
         v_i,
+        flow: v_i + v_perp,
         induced,
         profile,
         parasite,

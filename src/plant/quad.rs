@@ -1,20 +1,21 @@
 //! The coupled QuadPlant: rigid body + propulsion power + battery + coupling + ground +
 //! charger, integrated by fixed-step RK4 (see the module docs of [`crate::plant`]).
 
-use super::atmosphere::density;
+use super::atmosphere::DensityNear;
 use super::charger::{on_pad, Charger};
 use super::ground::{classify_touchdown, lifts_off, CrashCause, Touchdown};
 use super::params::{BatterySource, PlantParams, ThrustModelKind};
-use super::power::power;
+use super::power::power_from;
 use super::rigid_body::{
     acceleration, body_z_axis, level_keep_yaw, normalize, quat_derivative, StateVec, IP, IQ, ISOC,
     ISOE, IV, IW,
 };
-use crate::battery::rint::{Electrical, RintBattery};
+use crate::battery::rint::{Electrical, OcvNear, RintBattery};
 use crate::battery::thrust_loss::{loaded_voltage_full, ThrustLossModel};
 use crate::math::{check_range, substep_count, ParamError, StepError};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+use std::cell::Cell;
 use std::fmt;
 
 /// Inputs of one communication step (held constant over it).
@@ -253,6 +254,9 @@ pub struct Algebraic {
     pub brownout: bool,
     /// No external voltage (external mode, ext voltage <= 0).
     pub no_voltage: bool,
+    /// Total axial flow through the rotors `v_i + V_perp`, m/s (the root of the power
+    /// model's induced-velocity equation; 0 without thrust).
+    pub flow: f64,
 }
 
 /// Rising-edge flags so that each event kind is reported once per occurrence.
@@ -272,6 +276,21 @@ struct Ctx {
     held: bool,
     ext_voltage: f64,
     ext_soe: f64,
+}
+
+/// What the stages of one internal step share: the density and the open-circuit voltage
+/// expanded about the state the step starts from (exact to rounding, see
+/// [`DensityNear`] and [`OcvNear`]), so the stages need no `powf` or `exp`.
+struct Near {
+    rho: DensityNear,
+    ocv: OcvNear,
+    /// Axial flow to start the induced-velocity iteration from (NaN: the cold start).
+    flow: f64,
+}
+
+/// The body z axis `R e3` (NED) at the attitude of `x`.
+fn axis(x: &StateVec) -> Vector3<f64> {
+    body_z_axis(&[x[IQ], x[IQ + 1], x[IQ + 2], x[IQ + 3]])
 }
 
 /// The QuadPlant. Its whole state is this struct (serializable; a restored copy continues
@@ -334,12 +353,13 @@ impl Plant {
                 soc: battery.soc,
                 brownout: false,
                 no_voltage: false,
+                flow: 0.0,
             },
             battery,
             params,
         };
         let ctx = plant.ctx(&PlantInputs::default(), 0.0);
-        plant.last = plant.algebraic(&plant.state_vec(), &ctx);
+        plant.last = plant.algebraic_at(&plant.state_vec(), &ctx);
         Ok(plant)
     }
 
@@ -426,29 +446,52 @@ impl Plant {
         (1.0 - self.loss_model.loss(soe, u_l)) * (1.0 - self.params.extra_loss)
     }
 
-    /// Thrust, power and battery operating point at state `x` (see the module docs).
-    fn algebraic(&self, x: &StateVec, ctx: &Ctx) -> Algebraic {
-        let rho = density(-x[IP + 2]);
-        let q = [x[IQ], x[IQ + 1], x[IQ + 2], x[IQ + 3]];
-        let up = -body_z_axis(&q);
+    /// The expansions about state `x` for the stages of the internal step starting there.
+    fn near(&self, x: &StateVec) -> Near {
+        Near {
+            rho: DensityNear::new(-x[IP + 2]),
+            ocv: self.battery.ocv_near(x[ISOE]),
+            flow: f64::NAN,
+        }
+    }
+
+    /// [`Plant::algebraic`] at a state on its own (the outputs): exact formulas.
+    fn algebraic_at(&self, x: &StateVec, ctx: &Ctx) -> Algebraic {
+        self.algebraic(x, ctx, &self.near(x), &axis(x))
+    }
+
+    /// Thrust, power and battery operating point at state `x` with body z axis `b3` (see the
+    /// module docs); density and U_oc from `near`.
+    fn algebraic(&self, x: &StateVec, ctx: &Ctx, near: &Near, b3: &Vector3<f64>) -> Algebraic {
+        let rho = near.rho.at(-x[IP + 2]);
+        let up = -b3;
         let v = Vector3::new(x[IV], x[IV + 1], x[IV + 2]);
         let pw = &self.params.power;
         let treq = ctx.thrust_req;
-        let demand = |lam: f64| power(pw, lam * treq, rho, &v, &up).total;
+        // Each power evaluation starts its induced-velocity iteration from the axial flow of
+        // the previous one (the nearby root), the first from `near.flow`.
+        let flow = Cell::new(near.flow);
+        let demand = |lam: f64| {
+            let b = power_from(pw, lam * treq, rho, &v, &up, flow.get());
+            flow.set(b.flow);
+            b.total
+        };
         match self.params.battery_source {
             BatterySource::Internal => {
                 let soe = x[ISOE];
+                let ocv = near.ocv.at(self.battery.params(), soe);
+                let electrical = |p: f64| self.battery.electrical_with_ocv(ocv, soe, p);
                 let (lam_c, p, e) = if !self.loss_model.uses_voltage() {
                     // SOE spline: lambda from the state, no loop.
                     let lam = self.effectiveness(soe, 0.0);
                     let p = demand(lam);
-                    (lam, p, self.battery.electrical_at(soe, p))
+                    (lam, p, electrical(p))
                 } else if treq > 0.0 {
                     // Algebraic loop lambda -> P -> U_L -> lambda: fixed point from
                     // lambda = 1 (contraction factor ~0.03 at the defaults).
                     let mut lam = 1.0;
                     for _ in 0..8 {
-                        let e = self.battery.electrical_at(soe, demand(lam));
+                        let e = electrical(demand(lam));
                         let new = self.effectiveness(soe, e.voltage);
                         let done = (new - lam).abs() <= 1e-12;
                         lam = new;
@@ -457,11 +500,11 @@ impl Plant {
                         }
                     }
                     let p = demand(lam);
-                    (lam, p, self.battery.electrical_at(soe, p))
+                    (lam, p, electrical(p))
                 } else {
                     // No thrust requested: P = avionics whatever lambda is.
                     let p = demand(0.0);
-                    let e = self.battery.electrical_at(soe, p);
+                    let e = electrical(p);
                     (self.effectiveness(soe, e.voltage), p, e)
                 };
                 let depleted = soe <= 0.0;
@@ -487,6 +530,7 @@ impl Plant {
                     soc: x[ISOC].clamp(0.0, 1.0),
                     brownout: e.limited && !depleted,
                     no_voltage: false,
+                    flow: flow.get(),
                 }
             }
             BatterySource::External => {
@@ -512,25 +556,20 @@ impl Plant {
                     soc: soe,
                     brownout: false,
                     no_voltage,
+                    flow: flow.get(),
                 }
             }
         }
     }
 
-    /// State derivative at `x` with algebraic values `a`.
-    fn derivative(&self, x: &StateVec, ctx: &Ctx, a: &Algebraic) -> StateVec {
+    /// State derivative at `x` with body z axis `b3` and algebraic values `a`.
+    fn derivative(&self, x: &StateVec, ctx: &Ctx, a: &Algebraic, b3: &Vector3<f64>) -> StateVec {
         let mut dx = StateVec::zeros();
         if !ctx.held {
             let q = [x[IQ], x[IQ + 1], x[IQ + 2], x[IQ + 3]];
             let w = Vector3::new(x[IW], x[IW + 1], x[IW + 2]);
             dx.fixed_rows_mut::<3>(IP).copy_from(&x.fixed_rows::<3>(IV));
-            let acc = acceleration(
-                self.params.mass,
-                self.params.g,
-                a.thrust,
-                &body_z_axis(&q),
-                &ctx.wind,
-            );
+            let acc = acceleration(self.params.mass, self.params.g, a.thrust, b3, &ctx.wind);
             dx.fixed_rows_mut::<3>(IV).copy_from(&acc);
             let dq = quat_derivative(&q, &w);
             for i in 0..4 {
@@ -548,6 +587,13 @@ impl Plant {
             dx[ISOC] = dc;
         }
         dx
+    }
+
+    /// The RK4 slope at a stage `x` of the internal step whose expansions are `near`.
+    fn slope(&self, x: &StateVec, ctx: &Ctx, near: &Near) -> StateVec {
+        let b3 = axis(x);
+        let a = self.algebraic(x, ctx, near, &b3);
+        self.derivative(x, ctx, &a, &b3)
     }
 
     /// Requested thrust: `clamp(thrust_cmd, 0, thrust_max)` when armed and not crashed.
@@ -571,7 +617,7 @@ impl Plant {
             });
         }
         let ctx = self.ctx(inputs, treq);
-        self.last = self.algebraic(&self.state_vec(), &ctx);
+        self.last = self.algebraic_at(&self.state_vec(), &ctx);
         Ok(())
     }
 
@@ -619,7 +665,7 @@ impl Plant {
         }
         self.time += h;
         let ctx = self.ctx(inputs, treq);
-        self.last = self.algebraic(&self.state_vec(), &ctx);
+        self.last = self.algebraic_at(&self.state_vec(), &ctx);
         Ok(())
     }
 
@@ -633,7 +679,9 @@ impl Plant {
             self.omega = inputs.omega_cmd;
         }
         let mut x0 = self.state_vec();
-        let mut a1 = self.algebraic(&x0, &ctx);
+        let mut near = self.near(&x0);
+        let mut b1 = axis(&x0);
+        let mut a1 = self.algebraic(&x0, &ctx, &near, &b1);
         if self.on_ground && !self.crashed {
             let bz = body_z_axis(&self.att);
             let net_down = g - a1.thrust / mass * bz.z + inputs.wind_force.z / mass;
@@ -648,17 +696,19 @@ impl Plant {
                     self.omega = inputs.omega_cmd;
                 }
                 x0 = self.state_vec();
-                a1 = self.algebraic(&x0, &ctx);
+                b1 = axis(&x0);
+                a1 = self.algebraic(&x0, &ctx, &near, &b1);
             }
         }
-        // Classic RK4.
-        let k1 = self.derivative(&x0, &ctx, &a1);
+        // Classic RK4; the stages start the induced-velocity iteration from the root at x0.
+        near.flow = a1.flow;
+        let k1 = self.derivative(&x0, &ctx, &a1, &b1);
         let x2 = x0 + k1 * (0.5 * hs);
-        let k2 = self.derivative(&x2, &ctx, &self.algebraic(&x2, &ctx));
+        let k2 = self.slope(&x2, &ctx, &near);
         let x3 = x0 + k2 * (0.5 * hs);
-        let k3 = self.derivative(&x3, &ctx, &self.algebraic(&x3, &ctx));
+        let k3 = self.slope(&x3, &ctx, &near);
         let x4 = x0 + k3 * hs;
-        let k4 = self.derivative(&x4, &ctx, &self.algebraic(&x4, &ctx));
+        let k4 = self.slope(&x4, &ctx, &near);
         let x = x0 + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (hs / 6.0);
 
         // Write back.
