@@ -157,7 +157,7 @@ const NEAR_X_MAX: f64 = 1e-3;
 /// Taylor series to fourth order, `exp(-x) = 1 - x (1 - x (1/2 - x (1/6 - x / 24)))`, leaves
 /// a remainder below `x^5 / 120 = 8.4e-18` relative: eq. (7) to rounding. Farther from `s0`
 /// the exponential is evaluated. SOE is clamped to [0, 1] as in [`RintParams::ocv`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OcvNear {
     s0: f64,
     knee0: f64,
@@ -171,6 +171,18 @@ impl OcvNear {
             s0,
             knee0: params.knee(s0),
         }
+    }
+
+    /// True when `soe` is within half the expansion's range of the reference
+    /// (`|gamma (soe - s0)| <= 5e-4`).
+    pub fn covers(&self, params: &RintParams, soe: f64) -> bool {
+        (params.gamma * (soe.clamp(0.0, 1.0) - self.s0)).abs() <= 0.5 * NEAR_X_MAX
+    }
+
+    /// True when the fields are what [`OcvNear::new`] computes for `params` from the
+    /// reference SOE (a check of a restored state).
+    pub fn is_consistent(&self, params: &RintParams) -> bool {
+        (0.0..=1.0).contains(&self.s0) && OcvNear::new(params, self.s0) == *self
     }
 
     /// U_oc at SOE `soe`, V (`params` must be those the reference was built with).
@@ -313,8 +325,8 @@ impl RintBattery {
     pub fn derivatives_from(&self, e: &Electrical) -> (f64, f64) {
         let df = self.params.discharge_factor;
         let p_tot = e.power_delivered + e.current * e.current * self.r0;
-        let dsoe = -df * p_tot / self.params.energy_j();
-        let dsoc = -df * e.current / (3600.0 * self.params.capacity_ah);
+        let dsoe = -df * p_tot * (1.0 / self.params.energy_j());
+        let dsoc = -df * e.current * (1.0 / (3600.0 * self.params.capacity_ah));
         (dsoe, dsoc)
     }
 
@@ -430,6 +442,12 @@ mod tests {
                 }
             }
         }
+        let p = RintParams::default();
+        let near = OcvNear::new(&p, 0.5);
+        assert!(near.covers(&p, 0.5 + 4e-5) && !near.covers(&p, 0.5 - 6e-5));
+        assert!(near.is_consistent(&p));
+        let moved = OcvNear { s0: 0.6, ..near };
+        assert!(!moved.is_consistent(&p));
     }
 
     #[test]

@@ -6,6 +6,8 @@
 //! The exponent is `g0 M / (R L) - 1` with g0 = 9.80665, M = 0.0289644 kg/mol,
 //! R = 8.3144598 J/(mol K), L = 0.0065 K/m.
 
+use serde::{Deserialize, Serialize};
+
 /// Sea-level density, kg/m^3.
 pub const RHO0: f64 = 1.225;
 /// Sea-level temperature, K.
@@ -33,14 +35,15 @@ pub fn density(h: f64) -> f64 {
 const NEAR_E_MAX: f64 = 1e-5;
 
 /// [`density`] at altitudes near a reference `h0`, without a `powf` per call: the RK4 stages
-/// of one internal step are millimetres apart.
+/// of one internal step are millimetres apart, and a vehicle at a few m/s stays within
+/// [`DensityNear::covers`] of one reference for tens of internal steps.
 ///
 /// With `b(h) = 1 - L h / T0`, `rho(h0 + d) = rho(h0) (1 - e)^n`, `e = L d / (T0 b(h0))`. For
 /// `|e| <= 1e-5` the binomial series to third order,
 /// `(1 - e)^n = 1 - e (n - e (C(n,2) - e C(n,3)))`, leaves a remainder below
 /// `C(n,4) e^4 = 1.6e-20` relative: the result is the exact formula to rounding. Farther
 /// from `h0` the exact formula is evaluated. Altitudes are clamped as in [`density`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DensityNear {
     h0: f64,
     rho0: f64,
@@ -57,6 +60,18 @@ impl DensityNear {
             rho0: density(h0),
             scale: LAPSE / (T0 - LAPSE * h0),
         }
+    }
+
+    /// True when `h` is within half the expansion's range of the reference (|h - h0| up to
+    /// ~0.22 m): every point within another 0.22 m of `h` is then computed by the expansion.
+    pub fn covers(&self, h: f64) -> bool {
+        ((clamp_altitude(h) - self.h0) * self.scale).abs() <= 0.5 * NEAR_E_MAX
+    }
+
+    /// True when the fields are what [`DensityNear::new`] computes from the reference
+    /// altitude (a check of a restored state).
+    pub fn is_consistent(&self) -> bool {
+        self.h0.is_finite() && DensityNear::new(self.h0) == *self
     }
 
     /// The density at altitude `h`, kg/m^3.
@@ -123,5 +138,14 @@ mod tests {
         assert_eq!(ground.at(-0.001), RHO0);
         assert_eq!(ground.at(f64::NAN), RHO0);
         assert_eq!(DensityNear::new(11_000.0).at(11_000.2), density(11_000.0));
+        // Half the range is covered; a restored reference is recomputed and compared.
+        let near = DensityNear::new(10.0);
+        assert!(near.covers(10.2) && near.covers(9.8) && !near.covers(10.25));
+        assert!(near.is_consistent());
+        let tampered = DensityNear {
+            rho0: near.rho0 * 1.01,
+            ..near
+        };
+        assert!(!tampered.is_consistent());
     }
 }

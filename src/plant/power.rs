@@ -127,12 +127,17 @@ pub fn induced_velocity(v_h: f64, v_par: f64, v_perp: f64) -> f64 {
 /// [`induced_velocity`] with Newton started from the axial flow `start` when it is above
 /// `max(0, v_perp)` (otherwise, NaN included, from the module's `u_0`).
 pub fn induced_velocity_from(v_h: f64, v_par: f64, v_perp: f64, start: f64) -> f64 {
-    if v_h.is_nan() || v_h <= 0.0 {
+    induced_velocity_sq(v_h * v_h, v_h, v_par, v_perp, start)
+}
+
+/// [`induced_velocity_from`] given both `vh2 = v_h^2` and `v_h`: the iteration needs only
+/// `vh2` (no square root before it when the start is given).
+fn induced_velocity_sq(vh2: f64, v_h: f64, v_par: f64, v_perp: f64, start: f64) -> f64 {
+    if vh2.is_nan() || vh2 <= 0.0 {
         return 0.0;
     }
     let a2 = v_par * v_par;
     let b = v_perp;
-    let vh2 = v_h * v_h;
     if b < 0.0 && -b * v_par >= vh2 {
         return -b; // u = 0: windmill-brake region
     }
@@ -186,16 +191,20 @@ pub fn power_from(
             total: p.avionics,
         };
     }
-    let v_h = (thrust / (2.0 * rho * p.disk_area())).sqrt();
+    // The reciprocals below depend only on the parameters and the state, not on the thrust:
+    // they are computed while the thrust is still being worked out.
+    let vh2 = thrust * (1.0 / (2.0 * rho * p.disk_area()));
+    let v_h = vh2.sqrt();
     let v_perp = vel.dot(axis_up);
     let v_par = (vel - axis_up * v_perp).norm();
-    let v_i = induced_velocity_from(v_h, v_par, v_perp, start);
-    let induced = (thrust * (v_i + v_perp) / p.figure_of_merit).max(0.0);
-    let mu = v_par / p.tip_speed;
+    let v_i = induced_velocity_sq(vh2, v_h, v_par, v_perp, start);
+    let induced = (thrust * (v_i + v_perp) * (1.0 / p.figure_of_merit)).max(0.0);
+    let mu = v_par * (1.0 / p.tip_speed);
     let profile = p.profile_fraction * thrust * v_h * (1.0 + 4.65 * mu * mu);
     let speed = vel.norm();
     let parasite = 0.5 * rho * p.drag_area * speed * speed * speed;
-    let total = ((induced + profile + parasite) / p.efficiency + p.avionics).max(p.avionics);
+    let total =
+        ((induced + profile + parasite) * (1.0 / p.efficiency) + p.avionics).max(p.avionics);
     PowerBreakdown {
         v_h,
         v_i,

@@ -278,9 +278,18 @@ struct Ctx {
     ext_soe: f64,
 }
 
-/// What the stages of one internal step share: the density and the open-circuit voltage
-/// expanded about the state the step starts from (exact to rounding, see
-/// [`DensityNear`] and [`OcvNear`]), so the stages need no `powf` or `exp`.
+/// The references of the density and U_oc expansions ([`DensityNear`], [`OcvNear`]: the
+/// formulas to rounding, without a `powf` or an `exp` per evaluation). Part of the state:
+/// moved to the state an internal step starts from when that state is no longer
+/// [covered](DensityNear::covers), and only then, so a run does not depend on where the
+/// communication points fall, and a restored state continues bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+struct Anchor {
+    rho: DensityNear,
+    ocv: OcvNear,
+}
+
+/// What the evaluations of one internal step share.
 struct Near {
     rho: DensityNear,
     ocv: OcvNear,
@@ -310,6 +319,7 @@ pub struct Plant {
     charger: Charger,
     flags: EventFlags,
     time: f64,
+    anchor: Anchor,
     last: Algebraic,
 }
 
@@ -344,6 +354,10 @@ impl Plant {
             charger: Charger::default(),
             flags: EventFlags::default(),
             time: 0.0,
+            anchor: Anchor {
+                rho: DensityNear::new(-pos.z),
+                ocv: battery.ocv_near(battery.soe),
+            },
             last: Algebraic {
                 thrust: 0.0,
                 lambda: 1.0,
@@ -446,18 +460,29 @@ impl Plant {
         (1.0 - self.loss_model.loss(soe, u_l)) * (1.0 - self.params.extra_loss)
     }
 
-    /// The expansions about state `x` for the stages of the internal step starting there.
-    fn near(&self, x: &StateVec) -> Near {
+    /// The expansions at the current anchor, with the cold start of the induced velocity.
+    fn near(&self) -> Near {
         Near {
-            rho: DensityNear::new(-x[IP + 2]),
-            ocv: self.battery.ocv_near(x[ISOE]),
+            rho: self.anchor.rho,
+            ocv: self.anchor.ocv,
             flow: f64::NAN,
         }
     }
 
-    /// [`Plant::algebraic`] at a state on its own (the outputs): exact formulas.
+    /// Moves the anchor to the state `x` an internal step starts from if `x` is not covered.
+    fn reanchor(&mut self, x: &StateVec) {
+        let (h, soe) = (-x[IP + 2], x[ISOE]);
+        if !self.anchor.rho.covers(h) {
+            self.anchor.rho = DensityNear::new(h);
+        }
+        if !self.anchor.ocv.covers(self.battery.params(), soe) {
+            self.anchor.ocv = self.battery.ocv_near(soe);
+        }
+    }
+
+    /// [`Plant::algebraic`] at a state on its own (the outputs), the anchor unchanged.
     fn algebraic_at(&self, x: &StateVec, ctx: &Ctx) -> Algebraic {
-        self.algebraic(x, ctx, &self.near(x), &axis(x))
+        self.algebraic(x, ctx, &self.near(), &axis(x))
     }
 
     /// Thrust, power and battery operating point at state `x` with body z axis `b3` (see the
@@ -679,7 +704,8 @@ impl Plant {
             self.omega = inputs.omega_cmd;
         }
         let mut x0 = self.state_vec();
-        let mut near = self.near(&x0);
+        self.reanchor(&x0);
+        let mut near = self.near();
         let mut b1 = axis(&x0);
         let mut a1 = self.algebraic(&x0, &ctx, &near, &b1);
         if self.on_ground && !self.crashed {
@@ -838,6 +864,11 @@ impl Plant {
             if !(0.0..=1.0).contains(&x) {
                 return Err(format!("{name} = {x} is outside [0, 1]"));
             }
+        }
+        if !(self.anchor.rho.is_consistent()
+            && self.anchor.ocv.is_consistent(self.battery.params()))
+        {
+            return Err("the density or open-circuit-voltage reference is inconsistent".into());
         }
         if !(self.battery.r0.is_finite() && self.battery.r0 > 0.0) {
             return Err(format!("R0 = {} is not a positive number", self.battery.r0));

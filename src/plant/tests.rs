@@ -199,16 +199,11 @@ fn communication_step_independence() {
     };
     let a = run_open_loop(0.001, &p);
     let oa = a.outputs();
-    // Multiples of step_max run the very same internal steps: identical to 1e-9 m (in fact
-    // bit for bit).
-    for h in [0.004, 0.02] {
+    // Multiples of step_max run the very same internal steps, bit for bit (the expansion
+    // references move only at internal steps, wherever the communication points fall).
+    for h in [0.002, 0.004, 0.02] {
         let o = run_open_loop(h, &p).outputs();
-        assert!(
-            (o.pos - oa.pos).norm() <= 1e-9,
-            "h {h}: {:e}",
-            (o.pos - oa.pos).norm()
-        );
-        assert!((o.battery_soe - oa.battery_soe).abs() <= 1e-12);
+        assert_eq!(o, oa, "h {h}");
     }
     // Other step sizes use other internal steps (2.5 ms -> 3 x 0.833 ms, 0.5 ms -> 1 x
     // 0.5 ms): agreement to RK4 accuracy, bound 1e-6 m and 1e-6 m/s after 60 s.
@@ -766,26 +761,59 @@ fn bad_steps_and_inputs_are_refused_with_names() {
 }
 
 #[test]
-fn step_cost() {
-    // Not a pass/fail test of speed (debug builds are slow): prints the cost of a 2 ms
-    // step with step_max 1 ms in the air.
-    let mut plant = Plant::new(params_at(-100.0)).unwrap();
-    let inp = PlantInputs {
-        thrust_cmd: M * G,
-        armed: true,
-        omega_cmd: Vector3::new(0.01, 0.0, 0.0),
-        ..PlantInputs::default()
+fn anchored_expansions_give_the_formulas_along_a_flight() {
+    // The stages evaluate the density and U_oc by expansions about references carried in the
+    // state; the outputs (evaluated the same way) must be the formulas to rounding all along
+    // a flight that sinks by metres and drains the battery at 20x, recharge-free.
+    use super::atmosphere::density;
+    use super::power::power;
+    use super::rigid_body::body_z_axis;
+    let p = PlantParams {
+        init_pos: [0.0, 0.0, -300.0],
+        battery: RintParams {
+            soe_init: 0.9,
+            discharge_factor: 20.0,
+            ..RintParams::default()
+        },
+        ..PlantParams::default()
     };
+    let mut plant = Plant::new(p.clone()).unwrap();
+    let thrust = M * G / plant.outputs().thrust_effectiveness;
+    let (z0, soe0) = (plant.outputs().pos.z, plant.outputs().battery_soe);
     let mut ev = Vec::new();
-    let n = 20_000;
-    let t0 = std::time::Instant::now();
-    for _ in 0..n {
-        plant.step(&inp, 0.002, &mut ev).unwrap();
+    let (mut worst_ocv, mut worst_power) = (0.0f64, 0.0f64);
+    for i in 0..10_000 {
+        plant
+            .step(&open_loop(i as f64 * 0.002, thrust), 0.002, &mut ev)
+            .unwrap();
+        let o = plant.outputs();
+        let ocv = p.battery.ocv(o.battery_soe);
+        worst_ocv = worst_ocv.max(((o.battery_ocv - ocv) / ocv).abs());
+        let up = -body_z_axis(&o.att);
+        let exact = power(&p.power, o.thrust, density(-o.pos.z), &o.vel, &up).total;
+        worst_power = worst_power.max(((o.power - exact) / exact).abs());
     }
-    let dt = t0.elapsed().as_secs_f64() / n as f64;
-    println!(
-        "plant step (2 ms, 2 substeps): {:.3} us (this build)",
-        dt * 1e6
+    let o = plant.outputs();
+    assert!(
+        (o.pos.z - z0).abs() > 2.0,
+        "the altitude must move: {}",
+        o.pos.z
     );
-    assert!(plant.outputs().pos.z.is_finite());
+    assert!(
+        soe0 - o.battery_soe > 0.05,
+        "the SOE must move: {}",
+        o.battery_soe
+    );
+    // U_oc: rounding only. Power: the induced-velocity iteration stops at 1e-12 (1 + |u|).
+    assert!(worst_ocv <= 4.0 * f64::EPSILON, "U_oc off by {worst_ocv:e}");
+    assert!(worst_power <= 1e-12, "power off by {worst_power:e}");
+
+    // A restored state whose reference does not match its own formula is refused.
+    let mut json: serde_json::Value = serde_json::to_value(&plant).unwrap();
+    let rho0 = &mut json["anchor"]["rho"]["rho0"];
+    *rho0 = serde_json::json!(rho0.as_f64().unwrap() * 1.001);
+    let tampered: Plant = serde_json::from_value(json).unwrap();
+    let e = tampered.validate_state().unwrap_err();
+    assert!(e.contains("reference"), "{e}");
+    plant.validate_state().unwrap();
 }
