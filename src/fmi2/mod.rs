@@ -916,6 +916,164 @@ mod tests {
     use super::resource_dir_from_uri;
     use std::path::PathBuf;
 
+    /// The catch_unwind of every entry point: a component that panics (the models never
+    /// should; this is the net under them) through the exported functions themselves.
+    mod panics {
+        use super::super::instance::{Component, FmuStateBox};
+        use super::super::logger::Logger;
+        use super::super::state_machine::{Call, MachineState};
+        use super::super::status::Status;
+        use super::super::types::*;
+        use super::super::{fmi2DoStep, fmi2GetReal, Handle, HANDLE_MAGIC};
+        use std::cell::RefCell;
+        use std::ffi::{c_char, c_int};
+        use std::rc::Rc;
+
+        /// Panics in `do_step` (with a `&str` payload) and `get_real` (with a `String`);
+        /// `fail` records its message, and panics too when `fail_panics`.
+        struct Panicking {
+            logger: Logger,
+            failures: Rc<RefCell<Vec<String>>>,
+            fail_panics: bool,
+        }
+
+        impl Component for Panicking {
+            fn logger(&self) -> &Logger {
+                &self.logger
+            }
+            fn state(&self) -> MachineState {
+                MachineState::StepComplete
+            }
+            fn check_call(&mut self, _: Call, _: &str) -> Result<(), Status> {
+                Ok(())
+            }
+            fn fail(&mut self, message: &str) -> Status {
+                self.failures.borrow_mut().push(message.to_owned());
+                if self.fail_panics {
+                    panic!("and fail panics too");
+                }
+                Status::Error
+            }
+            fn do_step(&mut self, _: f64, _: f64) -> Status {
+                panic!("boom in do_step")
+            }
+            fn get_real(&mut self, vr: &[u32], _: &mut [f64]) -> Status {
+                panic!("boom in get_real for {} values", vr.len())
+            }
+            fn set_debug_logging(&mut self, _: bool, _: &[String]) -> Status {
+                unreachable!()
+            }
+            fn setup_experiment(&mut self, _: f64, _: Option<f64>) -> Status {
+                unreachable!()
+            }
+            fn enter_initialization_mode(&mut self) -> Status {
+                unreachable!()
+            }
+            fn exit_initialization_mode(&mut self) -> Status {
+                unreachable!()
+            }
+            fn terminate(&mut self) -> Status {
+                unreachable!()
+            }
+            fn reset(&mut self) -> Status {
+                unreachable!()
+            }
+            fn get_integer(&mut self, _: &[u32], _: &mut [i32]) -> Status {
+                unreachable!()
+            }
+            fn get_boolean(&mut self, _: &[u32], _: &mut [Fmi2Boolean]) -> Status {
+                unreachable!()
+            }
+            fn get_string(&mut self, _: &[u32], _: &mut [*const c_char]) -> Status {
+                unreachable!()
+            }
+            fn set_real(&mut self, _: &[u32], _: &[f64]) -> Status {
+                unreachable!()
+            }
+            fn set_integer(&mut self, _: &[u32], _: &[i32]) -> Status {
+                unreachable!()
+            }
+            fn set_boolean(&mut self, _: &[u32], _: &[Fmi2Boolean]) -> Status {
+                unreachable!()
+            }
+            fn set_string(&mut self, _: &[u32], _: &[String]) -> Status {
+                unreachable!()
+            }
+            fn get_status(&mut self, _: c_int) -> Status {
+                unreachable!()
+            }
+            fn get_real_status(&mut self, _: c_int, _: &mut f64) -> Status {
+                unreachable!()
+            }
+            fn get_boolean_status(&mut self, _: c_int, _: &mut bool) -> Status {
+                unreachable!()
+            }
+            fn get_fmu_state(
+                &mut self,
+                _: Option<&mut FmuStateBox>,
+            ) -> Result<Option<FmuStateBox>, Status> {
+                unreachable!()
+            }
+            fn set_fmu_state(&mut self, _: &FmuStateBox) -> Status {
+                unreachable!()
+            }
+            fn serialize_fmu_state(&mut self, _: &str, _: &FmuStateBox) -> Result<Vec<u8>, Status> {
+                unreachable!()
+            }
+            fn deserialize_fmu_state(&mut self, _: &[u8]) -> Result<FmuStateBox, Status> {
+                unreachable!()
+            }
+            fn model_identifier(&self) -> &'static str {
+                "Panicking"
+            }
+        }
+
+        fn handle(fail_panics: bool) -> (Box<Handle>, Rc<RefCell<Vec<String>>>) {
+            let failures = Rc::new(RefCell::new(Vec::new()));
+            let component = Panicking {
+                logger: Logger::new(None, std::ptr::null_mut(), "p", &[], false),
+                failures: failures.clone(),
+                fail_panics,
+            };
+            let h = Box::new(Handle {
+                magic: HANDLE_MAGIC,
+                component: Box::new(component),
+            });
+            (h, failures)
+        }
+
+        #[test]
+        fn a_panic_becomes_fmi2error_with_the_message_logged() {
+            let (mut h, failures) = handle(false);
+            let c = &mut *h as *mut Handle as Fmi2Component;
+            // SAFETY: `c` points to a live Handle for the whole test.
+            let status = unsafe { fmi2DoStep(c, 0.0, 0.002, 0) };
+            assert_eq!(status, Status::Error.raw());
+            let vr = [1u32, 2];
+            let mut out = [0.0; 2];
+            // SAFETY: as above; the arrays hold 2 elements.
+            let status = unsafe { fmi2GetReal(c, vr.as_ptr(), 2, out.as_mut_ptr()) };
+            assert_eq!(status, Status::Error.raw());
+            assert_eq!(
+                *failures.borrow(),
+                [
+                    "fmi2DoStep: internal error: boom in do_step",
+                    "fmi2GetReal: internal error: boom in get_real for 2 values",
+                ]
+            );
+        }
+
+        #[test]
+        fn a_panic_while_reporting_a_panic_is_caught_too() {
+            let (mut h, failures) = handle(true);
+            let c = &mut *h as *mut Handle as Fmi2Component;
+            // SAFETY: `c` points to a live Handle for the whole test.
+            let status = unsafe { fmi2DoStep(c, 0.0, 0.002, 0) };
+            assert_eq!(status, Status::Error.raw());
+            assert_eq!(failures.borrow().len(), 1);
+        }
+    }
+
     #[test]
     fn resource_uris() {
         assert_eq!(
