@@ -269,9 +269,9 @@ pub struct Transition {
     pub t_gen: f64,
 }
 
-/// Inputs of one update.
+/// The vehicle's measurements for one step (the QuadController inputs the mission uses).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct AutomatonInput {
+pub struct MissionInputs {
     /// Measured position, NED, m.
     pub p: V3,
     /// Measured velocity, NED, m/s.
@@ -284,6 +284,13 @@ pub struct AutomatonInput {
     pub charge_complete: bool,
     /// Loaded battery voltage, V (<= 0 or non-finite: no measurement).
     pub voltage: f64,
+}
+
+/// Inputs of one update: the measurements, and what the manager derives for this step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AutomatonInput {
+    /// The measurements.
+    pub measured: MissionInputs,
     /// The current dT_M of eq. (44) (non-finite: dT_M_max is used).
     pub dt_m: f64,
     /// The reference at the current t_gen ([`Automaton::t_gen`]).
@@ -499,9 +506,9 @@ impl Automaton {
         use Mode::*;
         use TransitionReason as R;
         let p = &self.params;
-        let alt = -inp.p.z;
-        let d = self.params.psi_perp(&inp.p).norm();
-        let e = (inp.p - inp.reference.p).norm();
+        let alt = -inp.measured.p.z;
+        let d = self.params.psi_perp(&inp.measured.p).norm();
+        let e = (inp.measured.p - inp.reference.p).norm();
         match self.mode {
             TakeOff | Approach | Tracking => {
                 if bat.critical {
@@ -523,7 +530,7 @@ impl Automaton {
                     TakeOff => {
                         if e <= p.tracking_r_m {
                             Some((Tracking, false, R::TrajectoryReached))
-                        } else if (inp.p.z - p.z_traj).abs() <= p.eps_z {
+                        } else if (inp.measured.p.z - p.z_traj).abs() <= p.eps_z {
                             Some((Approach, false, R::TakeOffComplete))
                         } else {
                             None
@@ -591,12 +598,12 @@ impl Automaton {
     pub fn update(&mut self, inp: &AutomatonInput, h: f64) -> AutomatonOutput {
         let p = self.params.clone();
         if !self.initialized {
-            self.takeoff_xy = Vector2::new(inp.p.x, inp.p.y);
+            self.takeoff_xy = Vector2::new(inp.measured.p.x, inp.measured.p.y);
             self.initialized = true;
         }
-        let theta = if inp.thrust_loss_est.is_finite() {
-            self.last_theta = inp.thrust_loss_est;
-            inp.thrust_loss_est
+        let theta = if inp.measured.thrust_loss_est.is_finite() {
+            self.last_theta = inp.measured.thrust_loss_est;
+            inp.measured.thrust_loss_est
         } else {
             self.last_theta
         };
@@ -605,30 +612,32 @@ impl Automaton {
         } else {
             p.dt_m_max
         };
-        let reset_estimate = inp.charge_complete && !self.charge_prev;
+        let reset_estimate = inp.measured.charge_complete && !self.charge_prev;
         if reset_estimate {
             // A fresh pack: the filter must not carry the old pack's voltage into the
             // take-off decision.
             self.voltage_filtered = None;
         }
-        if p.return_policy == ReturnPolicy::Voltage && inp.voltage.is_finite() && inp.voltage > 0.0
+        if p.return_policy == ReturnPolicy::Voltage
+            && inp.measured.voltage.is_finite()
+            && inp.measured.voltage > 0.0
         {
             self.voltage_filtered = Some(match self.voltage_filtered {
-                None => inp.voltage,
+                None => inp.measured.voltage,
                 Some(u) if p.voltage_filter_tau > 0.0 => {
-                    u + h / (p.voltage_filter_tau + h) * (inp.voltage - u)
+                    u + h / (p.voltage_filter_tau + h) * (inp.measured.voltage - u)
                 }
-                Some(_) => inp.voltage,
+                Some(_) => inp.measured.voltage,
             });
         }
-        self.charge_prev = inp.charge_complete;
+        self.charge_prev = inp.measured.charge_complete;
         if reset_estimate && self.mode == Mode::Disarm {
             self.charged = true;
         }
         let bat = self.battery(theta, dt_m);
 
         let mut transitions = Vec::new();
-        if let Some((to, j_after, reason)) = self.guard(inp, &bat, inp.charge_complete) {
+        if let Some((to, j_after, reason)) = self.guard(inp, &bat, inp.measured.charge_complete) {
             let from = self.mode;
             debug_assert!(
                 is_allowed_edge(from, to),
@@ -674,7 +683,7 @@ impl Automaton {
             armed: self.mode != Mode::Disarm,
             target,
             gains: p.gains.get(self.mode),
-            freeze_adaptation: self.mode == Mode::Disarm || inp.on_ground,
+            freeze_adaptation: self.mode == Mode::Disarm || inp.measured.on_ground,
             reset_estimate,
             mission_status: self.status,
             return_count: self.return_count,
@@ -710,7 +719,7 @@ impl Automaton {
         if to == Mode::Disarm && from != Mode::Disarm {
             self.disarm_time = 0.0;
             self.charged = false;
-            let d = self.params.psi_perp(&inp.p).norm();
+            let d = self.params.psi_perp(&inp.measured.p).norm();
             if self.j && d > self.params.r_t {
                 self.status = MissionStatus::Emergency;
             } else if self.return_reason == Some(ReturnReason::MissionComplete) {
@@ -719,7 +728,7 @@ impl Automaton {
         }
         if from == Mode::Disarm && to == Mode::TakeOff {
             self.takeoff_xy = if was_emergency {
-                Vector2::new(inp.p.x, inp.p.y)
+                Vector2::new(inp.measured.p.x, inp.measured.p.y)
             } else {
                 self.params.pad()
             };
@@ -730,22 +739,22 @@ impl Automaton {
     fn target(&self, inp: &AutomatonInput) -> SetpointTarget {
         let p = &self.params;
         let z0 = V3::zeros();
-        let psi = p.psi_perp(&inp.p);
-        let v = inp.v;
+        let psi = p.psi_perp(&inp.measured.p);
+        let v = inp.measured.v;
         let (eps, eps_dot, v_r, a_r) = match self.mode {
             Mode::TakeOff => (
                 V3::new(
-                    inp.p.x - self.takeoff_xy.x,
-                    inp.p.y - self.takeoff_xy.y,
-                    inp.p.z - p.z_traj,
+                    inp.measured.p.x - self.takeoff_xy.x,
+                    inp.measured.p.y - self.takeoff_xy.y,
+                    inp.measured.p.z - p.z_traj,
                 ),
                 v,
                 z0,
                 z0,
             ),
-            Mode::Approach => (inp.p - inp.reference.p, v, z0, z0),
+            Mode::Approach => (inp.measured.p - inp.reference.p, v, z0, z0),
             Mode::Tracking => (
-                inp.p - inp.reference.p,
+                inp.measured.p - inp.reference.p,
                 v - inp.reference.v,
                 inp.reference.v,
                 inp.reference.a,
@@ -753,9 +762,14 @@ impl Automaton {
             Mode::LandingApproach => (V3::new(psi.x, psi.y, 0.0), V3::new(v.x, v.y, 0.0), z0, z0),
             Mode::Landing | Mode::Disarm => {
                 if self.j {
-                    (V3::new(0.0, 0.0, inp.p.z), V3::new(0.0, 0.0, v.z), z0, z0)
+                    (
+                        V3::new(0.0, 0.0, inp.measured.p.z),
+                        V3::new(0.0, 0.0, v.z),
+                        z0,
+                        z0,
+                    )
                 } else {
-                    (V3::new(psi.x, psi.y, inp.p.z), v, z0, z0)
+                    (V3::new(psi.x, psi.y, inp.measured.p.z), v, z0, z0)
                 }
             }
         };
@@ -774,12 +788,14 @@ mod tests {
 
     fn input(p: V3, theta: f64) -> AutomatonInput {
         AutomatonInput {
-            p,
-            v: V3::zeros(),
-            thrust_loss_est: theta,
-            on_ground: p.z >= 0.0,
-            charge_complete: false,
-            voltage: 0.0,
+            measured: MissionInputs {
+                p,
+                v: V3::zeros(),
+                thrust_loss_est: theta,
+                on_ground: p.z >= 0.0,
+                charge_complete: false,
+                voltage: 0.0,
+            },
             dt_m: 0.20,
             reference: RefPoint::at_rest(V3::new(2.0, 0.0, -1.5)),
         }
@@ -859,15 +875,15 @@ mod tests {
         assert!(!o.armed && o.freeze_adaptation);
         // Charge: rising edge -> reset request; next step with the reset estimate: take-off.
         let mut i = input(V3::new(0.1, 0.0, 0.0), 0.2);
-        i.charge_complete = true;
+        i.measured.charge_complete = true;
         let o = a.update(&i, 0.01);
         assert!(o.reset_estimate);
         assert_eq!(o.mode, Mode::Disarm);
-        i.thrust_loss_est = 0.16; // > dT_M - delta_M: wait
+        i.measured.thrust_loss_est = 0.16; // > dT_M - delta_M: wait
         let o = a.update(&i, 0.01);
         assert!(!o.reset_estimate);
         assert_eq!(o.mode, Mode::Disarm);
-        i.thrust_loss_est = 0.0;
+        i.measured.thrust_loss_est = 0.0;
         let o = a.update(&i, 0.01);
         assert_eq!(o.mode, Mode::TakeOff);
         assert_eq!(o.transitions[0].reason, TransitionReason::Recharged);
@@ -916,7 +932,7 @@ mod tests {
         assert_eq!(o.mission_status, MissionStatus::Emergency);
         // Terminal: a charge (impossible off the pad anyway) does not restart it.
         let mut i = input(V3::new(1.5, 0.0, 0.0), 0.0);
-        i.charge_complete = true;
+        i.measured.charge_complete = true;
         for _ in 0..3 {
             let o = a.update(&i, 0.01);
             assert_eq!(o.mode, Mode::Disarm);

@@ -11,6 +11,7 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+pub use super::automaton::MissionInputs;
 use super::automaton::{Automaton, AutomatonInput, AutomatonOutput, Mode};
 use super::error::MissionError;
 use super::params::MissionParams;
@@ -19,23 +20,6 @@ use super::threshold::{Calibration, ReturnThreshold};
 use super::trajectory::{RefPoint, Trajectory};
 
 type V3 = Vector3<f64>;
-
-/// Measurements for one step.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct MissionInputs {
-    /// Position, NED, m.
-    pub p: V3,
-    /// Velocity, NED, m/s.
-    pub v: V3,
-    /// Normalized estimated thrust loss (the controller's previous output).
-    pub thrust_loss_est: f64,
-    /// Resting on the ground.
-    pub on_ground: bool,
-    /// Battery restored on the pad.
-    pub charge_complete: bool,
-    /// Loaded voltage, V (voltage policy).
-    pub voltage: f64,
-}
 
 /// Everything one step produces.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -118,12 +102,7 @@ impl MissionManager {
         let dt_m = self.dt_m_at(&inp.p);
         let out = self.automaton.update(
             &AutomatonInput {
-                p: inp.p,
-                v: inp.v,
-                thrust_loss_est: inp.thrust_loss_est,
-                on_ground: inp.on_ground,
-                charge_complete: inp.charge_complete,
-                voltage: inp.voltage,
+                measured: *inp,
                 dt_m,
                 reference,
             },
