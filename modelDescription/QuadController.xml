@@ -157,7 +157,7 @@
     </ScalarVariable>
     <!-- 25 -->
     <ScalarVariable name="t_gen" valueReference="25" causality="output" variability="continuous"
-      description="Generalized time, eq. (36)">
+      description="Generalized time, eq. (36): the value this step sampled p_r at">
       <Real unit="s"/>
     </ScalarVariable>
     <!-- 26 -->

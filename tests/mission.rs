@@ -93,7 +93,7 @@ fn consecutive_missions(trajectory: i32, name: &str) {
             dist(&ea.r, &ia.r) < 1e-9,
             "p_r at the resume is p_r at the interruption"
         );
-        assert!((ea.t_gen - H - ia.t_gen).abs() < 1e-9);
+        assert_eq!(ea.t_gen, ia.t_gen, "the resume uses the frozen t_gen");
         let from_left = dist(&ea.r, &i.before.p);
         assert!(
             from_left <= R_M,

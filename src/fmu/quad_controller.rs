@@ -481,7 +481,8 @@ impl Model for QuadController {
         (v.att_sp_w, v.att_sp_x, v.att_sp_y, v.att_sp_z) = (qd.w, qd.i, qd.j, qd.k);
         v.mode = a.mode.code();
         v.emergency = a.emergency;
-        v.t_gen = l.mission.automaton().t_gen();
+        // The t_gen this step's reference was sampled at: ref.pos = p_r(t_gen) exactly.
+        v.t_gen = a.t_gen;
         v.theta_hat = theta;
         v.thrust_loss_est = est;
         v.dT_M = mo.dt_m;

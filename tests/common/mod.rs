@@ -382,17 +382,21 @@ pub fn fly(setup: &Setup) -> Run {
         let t = k as f64 * h;
         let s = read(t);
         run.steps = k;
-        if s.mode == 1 {
+        // The output t_gen is the one the step used: it has advanced by h since the
+        // previous sample exactly when the previous step was in tracking.
+        if prev.mode == 1 {
             if (s.t_gen - prev.t_gen - h).abs() > 1e-9 {
                 run.t_gen_stalled_in_tracking += 1;
             }
+        } else if s.t_gen != prev.t_gen {
+            run.t_gen_moved_outside_tracking += 1;
+        }
+        if s.mode == 1 {
             run.max_tracking_error = run.max_tracking_error.max(s.tracking_error);
             let e = (s.est - s.loss).abs();
             if e > run.max_est_error_tracking.0 {
                 run.max_est_error_tracking = (e, t);
             }
-        } else if s.t_gen != prev.t_gen {
-            run.t_gen_moved_outside_tracking += 1;
         }
         if s.altitude() > FLOWN_ALTITUDE {
             flown = true;

@@ -13,9 +13,9 @@ What is observed and how:
   true and estimated loss, SOE, ...): the transitions of the automaton, exactly;
 - every 25 steps (50 ms) the runner records :data:`RECORD` (a table).
 
-The mission manager's output ``t_gen`` is the generalized time after the step's advance,
-``ref.pos.*`` is p_r at the t_gen the step used (before its advance), and the guards see the
-plant outputs of the previous step; the tests compare accordingly.
+The mission manager's outputs ``t_gen`` and ``ref.pos.*`` = p_r(t_gen) are those the step
+used (before its advance), and the guards see the plant outputs of the previous step; the
+tests compare accordingly.
 """
 
 from __future__ import annotations
@@ -290,13 +290,15 @@ def test_never_depleted_in_flight_never_crashed(mission):
 
 def test_t_gen_advances_only_in_tracking(mission):
     """Between consecutive samples, t_gen advances by h for each step in q = 1 (the exact
-    mode of every step comes from the switch list) and by nothing otherwise."""
+    mode of every step comes from the switch list) and by nothing otherwise. The output at
+    step k is the t_gen step k used, so it counts the steps 1 .. k - 1."""
     tg = mission.col("controller.t_gen")
     ks = np.arange(len(tg)) * EVERY
-    # Number of steps in q = 1 in (k_{i-1}, k_i].
     modes = mission.mode_at_steps(np.arange(1, ks[-1] + 1))
+    # in1[k]: steps in q = 1 among 1 .. k; the samples k_{i-1} < k_i differ by the steps
+    # in q = 1 among k_{i-1} .. k_i - 1 (from step 1).
     in1 = np.concatenate([[0], np.cumsum(modes == 1)])
-    tracking = in1[ks[1:]] - in1[ks[:-1]]
+    tracking = in1[ks[1:] - 1] - in1[np.maximum(ks[:-1] - 1, 0)]
     dt = np.diff(tg)
     assert np.all(dt[tracking == 0] == 0.0), "t_gen moved outside tracking"
     np.testing.assert_allclose(dt, tracking * H, rtol=0, atol=1e-9)
@@ -312,7 +314,7 @@ def test_resume_where_the_trajectory_was_left(mission):
     assert len(pairs) >= 3
     for i, r in pairs:
         # The resume samples the reference at the frozen t_gen: the same point p_r.
-        assert r.s["t_gen"] - H == pytest.approx(i.s["t_gen"], abs=1e-9)
+        assert r.s["t_gen"] == i.s["t_gen"]
         np.testing.assert_allclose(r.r(), i.r(), rtol=0, atol=1e-9)
         # ... which is within R_m of where the vehicle left the trajectory,
         assert np.linalg.norm(r.r() - i.p()) <= R_m
