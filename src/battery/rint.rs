@@ -155,7 +155,8 @@ const NEAR_X_MAX: f64 = 1e-3;
 ///
 /// `lambda_b exp(-gamma s) = knee(s0) exp(-x)`, `x = gamma (s - s0)`; for `|x| <= 1e-3` the
 /// Taylor series to fourth order, `exp(-x) = 1 - x (1 - x (1/2 - x (1/6 - x / 24)))`, leaves
-/// a remainder below `x^5 / 120 = 8.4e-18` relative: eq. (7) to rounding. Farther from `s0`
+/// a remainder of about `|x|^5 / 120 = 8.3e-18` relative (below 8.4e-18 for either sign):
+/// eq. (7) to rounding (within an ulp or two, not bit for bit). Farther from `s0`
 /// the exponential is evaluated. SOE is clamped to [0, 1] as in [`RintParams::ocv`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OcvNear {
@@ -180,9 +181,11 @@ impl OcvNear {
     }
 
     /// True when the fields are what [`OcvNear::new`] computes for `params` from the
-    /// reference SOE (a check of a restored state).
+    /// reference SOE, to 1e-14 of `|lambda_b|` (a check of a restored state; not bit for
+    /// bit, so that a state saved with another `libm` is accepted).
     pub fn is_consistent(&self, params: &RintParams) -> bool {
-        (0.0..=1.0).contains(&self.s0) && OcvNear::new(params, self.s0) == *self
+        (0.0..=1.0).contains(&self.s0)
+            && (self.knee0 - params.knee(self.s0)).abs() <= 1e-14 * params.lambda_b.abs()
     }
 
     /// U_oc at SOE `soe`, V (`params` must be those the reference was built with).
@@ -340,6 +343,20 @@ impl RintBattery {
             r0 += self.params.r0_sigma * h.sqrt() * self.rng.normal();
         }
         self.r0 = r0.max(self.params.r0_init);
+    }
+
+    /// Checks of a state restored from bytes: SOE and SOC in [0, 1], R0 a positive number,
+    /// the noise generator's held value one it can give.
+    pub fn validate_state(&self) -> Result<(), String> {
+        for (name, x) in [("SOE", self.soe), ("SOC", self.soc)] {
+            if !(0.0..=1.0).contains(&x) {
+                return Err(format!("{name} = {x} is outside [0, 1]"));
+            }
+        }
+        if !(self.r0.is_finite() && self.r0 > 0.0) {
+            return Err(format!("R0 = {} is not a positive number", self.r0));
+        }
+        self.rng.validate()
     }
 
     /// Changes the discharge factor (a tunable parameter of the FMUs) mid-run.

@@ -154,15 +154,10 @@ impl Model for RintBattery {
     }
 
     fn validate_restored(&self) -> Result<(), ModelError> {
-        if let Some(b) = &self.battery {
-            for (name, x) in [("soe", b.soe), ("soc", b.soc)] {
-                if !(0.0..=1.0).contains(&x) {
-                    return Err(ModelError(format!("{name} = {x} is outside [0, 1]")));
-                }
-            }
-            finite("r0", b.r0)?;
+        match &self.battery {
+            Some(b) => b.validate_state().map_err(ModelError),
+            None => Ok(()),
         }
-        Ok(())
     }
 }
 

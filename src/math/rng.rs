@@ -20,6 +20,9 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The largest |value| [`Rng::normal`] can return: `sqrt(2 * 104 * ln 2)`.
+const MAX_NORMAL: f64 = 12.011_104;
+
 /// xoshiro256** state, and the second normal of the last polar pair.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Rng {
@@ -67,6 +70,18 @@ impl Rng {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
+    /// Checks of a restored generator: a held value must be one the polar method can give
+    /// (finite, `|z| <= sqrt(2 * 104 * ln 2) = 12.01`: `|u m| <= sqrt(-2 ln s)` and
+    /// `s >= 2^-104`).
+    pub fn validate(&self) -> Result<(), String> {
+        match self.spare {
+            Some(z) if z.is_nan() || z.abs() > MAX_NORMAL => Err(format!(
+                "the random generator holds {z}, which its normal draws cannot give"
+            )),
+            _ => Ok(()),
+        }
+    }
+
     /// Standard normal N(0, 1) by Marsaglia's polar method (always finite).
     pub fn normal(&mut self) -> f64 {
         if let Some(z) = self.spare.take() {
@@ -76,7 +91,7 @@ impl Rng {
             let u = 2.0 * self.next_f64() - 1.0;
             let v = 2.0 * self.next_f64() - 1.0;
             let s = u * u + v * v;
-            // 0 < s < 1: ln(s) finite and negative; s >= 2^-106 because u, v are multiples
+            // 0 < s < 1: ln(s) finite and negative; s >= 2^-104 because u, v are multiples
             // of 2^-52, so m is finite too.
             if s > 0.0 && s < 1.0 {
                 let m = (-2.0 * s.ln() / s).sqrt();
@@ -164,6 +179,13 @@ mod tests {
             r.next_u64();
         }
         r.normal(); // hold the second value of a pair: it is part of the state
+        r.validate().unwrap();
+        for bad in ["1e300", "null"] {
+            let mut v: serde_json::Value = serde_json::to_value(&r).unwrap();
+            v["spare"] = serde_json::from_str(bad).unwrap();
+            let restored: Rng = serde_json::from_value(v).unwrap();
+            assert_eq!(restored.validate().is_ok(), bad == "null", "{bad}");
+        }
         let json = serde_json::to_string(&r).unwrap();
         let mut r2: Rng = serde_json::from_str(&json).unwrap();
         for _ in 0..100 {

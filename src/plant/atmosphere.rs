@@ -31,7 +31,8 @@ pub fn density(h: f64) -> f64 {
     RHO0 * (1.0 - LAPSE * clamp_altitude(h) / T0).powf(DENSITY_EXPONENT)
 }
 
-/// Largest `|e|` for which [`DensityNear::at`] uses the expansion (|h - h0| up to ~0.44 m).
+/// Largest `|e|` for which [`DensityNear::at`] uses the expansion (|h - h0| up to 0.44 m at
+/// the ground, 0.33 m at 11 km).
 const NEAR_E_MAX: f64 = 1e-5;
 
 /// [`density`] at altitudes near a reference `h0`, without a `powf` per call: the RK4 stages
@@ -40,8 +41,9 @@ const NEAR_E_MAX: f64 = 1e-5;
 ///
 /// With `b(h) = 1 - L h / T0`, `rho(h0 + d) = rho(h0) (1 - e)^n`, `e = L d / (T0 b(h0))`. For
 /// `|e| <= 1e-5` the binomial series to third order,
-/// `(1 - e)^n = 1 - e (n - e (C(n,2) - e C(n,3)))`, leaves a remainder below
-/// `C(n,4) e^4 = 1.6e-20` relative: the result is the exact formula to rounding. Farther
+/// `(1 - e)^n = 1 - e (n - e (C(n,2) - e C(n,3)))`, leaves a remainder of about
+/// `C(n,4) e^4 = 1.64e-20` relative (below 2e-20 for either sign of e): the result is the
+/// formula to rounding (within a few ulp of it, not bit for bit). Farther
 /// from `h0` the exact formula is evaluated. Altitudes are clamped as in [`density`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DensityNear {
@@ -63,15 +65,21 @@ impl DensityNear {
     }
 
     /// True when `h` is within half the expansion's range of the reference (|h - h0| up to
-    /// ~0.22 m): every point within another 0.22 m of `h` is then computed by the expansion.
+    /// 0.22 m at the ground, 0.17 m at 11 km): every point as close again to `h` is then
+    /// computed by the expansion.
     pub fn covers(&self, h: f64) -> bool {
         ((clamp_altitude(h) - self.h0) * self.scale).abs() <= 0.5 * NEAR_E_MAX
     }
 
     /// True when the fields are what [`DensityNear::new`] computes from the reference
-    /// altitude (a check of a restored state).
+    /// altitude, to 1e-14 relative (a check of a restored state; not bit for bit, so that a
+    /// state saved with another `libm` is accepted).
     pub fn is_consistent(&self) -> bool {
-        self.h0.is_finite() && DensityNear::new(self.h0) == *self
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-14 * b.abs();
+        let fresh = DensityNear::new(self.h0);
+        (0.0..=11_000.0).contains(&self.h0)
+            && close(self.rho0, fresh.rho0)
+            && close(self.scale, fresh.scale)
     }
 
     /// The density at altitude `h`, kg/m^3.
@@ -121,6 +129,10 @@ mod tests {
 
     #[test]
     fn expansion_near_a_reference_is_the_formula_to_rounding() {
+        // Both the expansion and the powf formula are within about 5 ulp of the exact
+        // value (checked against 200-bit arithmetic when this was reviewed), so they may
+        // differ by twice that: the bound is 10 EPSILON relative (rho < 1.225).
+        let bound = 10.0 * f64::EPSILON;
         for &h0 in &[0.0, 0.7, 3.0, 120.0, 4000.0, 10_999.9] {
             let near = DensityNear::new(h0);
             assert_eq!(near.at(h0), density(h0));
@@ -128,11 +140,20 @@ mod tests {
             for &d in &[1e-9, -1e-6, 1e-3, -4e-3, 0.05, -0.3, 0.43, 0.5, -2.0, 50.0] {
                 let (got, want) = (near.at(h0 + d), density(h0 + d));
                 assert!(
-                    ((got - want) / want).abs() <= 4.0 * f64::EPSILON,
+                    ((got - want) / want).abs() <= bound,
                     "h0 {h0} d {d}: {got} vs {want}"
                 );
             }
         }
+        let mut rng = crate::math::rng::Rng::new(3);
+        let mut worst = 0.0f64;
+        for _ in 0..100_000 {
+            let h0 = 11_000.0 * rng.next_f64();
+            let h = h0 + 0.9 * (rng.next_f64() - 0.5);
+            let (got, want) = (DensityNear::new(h0).at(h), density(h));
+            worst = worst.max(((got - want) / want).abs());
+        }
+        assert!(worst <= bound, "{:.1} EPSILON", worst / f64::EPSILON);
         // The clamps apply before the expansion: below the ground is the ground.
         let ground = DensityNear::new(0.0);
         assert_eq!(ground.at(-0.001), RHO0);

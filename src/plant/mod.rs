@@ -39,10 +39,11 @@
 //!    `V_par = |v - V_perp n|`; induced velocity `v_i` from
 //!    `v_i = v_h^2 / sqrt(V_par^2 + (V_perp + v_i)^2)`, solved by Newton on the axial flow
 //!    `u = v_i + V_perp`: `G(u) = (u - V_perp)^2 (V_par^2 + u^2) - v_h^4` (the equation
-//!    squared), start `u = max(0, V_perp) + v_h` (or, for the RK4 stages 2-4, the root at
-//!    the stage 1 of the same internal step), `u -= G/G'` with
-//!    `G' = 2 (u - V_perp) (V_par^2 + u^2 + u (u - V_perp))`, stop when
-//!    `|du| <= 1e-12 (1 + |u|)` or after 50 iterations, then
+//!    squared), start `u = u_ax = V_perp / 2 + sqrt(V_perp^2 / 4 + v_h^2)` (the root in
+//!    axial flight, an upper bound), `u -= G/G'` with
+//!    `G' = 2 (u - V_perp) (V_par^2 + u^2 + u (u - V_perp))`, safeguarded by the bracket
+//!    of the points evaluated ([`power`]), stop when `|du| <= 1e-12 (1 + |u|)` or after 60
+//!    iterations, then
 //!    `v_i = max(u, max(0, V_perp)) - V_perp` (>= 0); if `V_perp < 0` and
 //!    `-V_perp V_par >= v_h^2`, `v_i = -V_perp` (u = 0, no normal-state root).
 //!    `P_i = max(0, T (v_i + V_perp) / power.figure_of_merit)`,
@@ -112,10 +113,13 @@
 //!    `charge_complete` cleared if armed, event), omega = omega_cmd when there is no lag.
 //! 3. Classic RK4 on the 15-vector (p, v, q, omega, SOE, SOC) with R0 and the inputs
 //!    held: `k1 = f(x0)`, `k2 = f(x0 + hs/2 k1)`, `k3 = f(x0 + hs/2 k2)`,
-//!    `k4 = f(x0 + hs k3)`, `x = x0 + hs/6 (k1 + 2 k2 + 2 k3 + k4)`. In stages 2-4 the
-//!    density and `exp(-gamma SOE)` are series expansions about their values at x0 (the
-//!    formulas to rounding: [`atmosphere::DensityNear`], [`crate::battery::rint::OcvNear`]),
-//!    and the induced-velocity iteration starts from the root at x0.
+//!    `k4 = f(x0 + hs k3)`, `x = x0 + hs/6 (k1 + 2 k2 + 2 k3 + k4)`. Every evaluation takes
+//!    the density and `exp(-gamma SOE)` from series expansions about a reference altitude
+//!    and SOE (the formulas to rounding: [`atmosphere::DensityNear`],
+//!    [`crate::battery::rint::OcvNear`]). The references are part of the state; they move
+//!    to x0 at the start of an internal step when x0 is farther from them than half the
+//!    expansions' range (0.17-0.22 m of altitude, `5e-4 / gamma` of SOE), and never
+//!    elsewhere (not at the outputs, not at a communication point).
 //! 4. q normalised (sign chosen so that w >= 0). SOE, SOC clamped to [0, 1]. R0 by
 //!    Euler-Maruyama of eq. (5): `R0 <- max(R0 + r0_drift hs + r0_sigma sqrt(hs) N,
 //!    r0_init)`, N one standard normal of the generator ([`crate::math::rng`]:

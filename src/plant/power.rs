@@ -11,12 +11,17 @@
 //!   polynomial `G(u) = (u - V_perp)^2 (V_par^2 + u^2) - v_h^4`, with
 //!   `G' = 2 (u - V_perp) (V_par^2 + u^2 + u (u - V_perp))` and
 //!   `G'' = 2 (V_par^2 + u^2) + 8 u (u - V_perp) + 2 (u - V_perp)^2`: G is increasing and
-//!   convex there, so Newton (`u -= G / G'`, no square root) from `u_0 = max(0, V_perp) + v_h`
-//!   (where `G >= 0`) decreases monotonically to the root; stop when the step is below
-//!   `1e-12 (1 + |u|)` or after 50 iterations (3-6 in practice). A caller that knows the
-//!   root of a nearby problem (the RK4 stages of one internal step) may start from it
-//!   instead ([`power_from`]): a start left of the root is sent right of it by the first
-//!   step (convexity), and the iteration goes on monotonically. If `V_perp < 0` and
+//!   convex there. The root lies in `(max(0, V_perp), u_ax]`, where
+//!   `u_ax = V_perp / 2 + sqrt(V_perp^2 / 4 + v_h^2)` is the root with `V_par = 0` (axial
+//!   flight; `G(u_ax) >= 0`). Newton (`u -= G / G'`, no square root in the loop) from
+//!   `u_ax` decreases monotonically to the root: one iteration in hover and axial flight
+//!   (where `u_ax` is the root), 3-4 on the missions' trajectories and manoeuvres, the last
+//!   of them confirming convergence. The points evaluated bracket the root
+//!   (`G < 0` below, `G >= 0` above): a step that leaves the bracket, which only rounding
+//!   next to the root or `G'` rounding to 0 (a thrust so small that `u_ax` rounds to
+//!   `V_perp`) can cause, goes to the end it crossed (the upper end if it is not finite).
+//!   Stop when the step is below `1e-12 (1 + |u|)` or after 60 iterations. If
+//!   `V_perp < 0` and
 //!   `-V_perp V_par >= v_h^2` (fast descent, windmill-brake region, no normal-state root) the
 //!   flow is taken as `u = 0` (`v_i = -V_perp`): induced power 0, continuous at the boundary;
 //! - induced power `P_i = T u / figure_of_merit` (includes the climb power `T V_perp`);
@@ -105,9 +110,6 @@ pub struct PowerBreakdown {
     pub v_h: f64,
     /// Induced velocity v_i, m/s.
     pub v_i: f64,
-    /// Total axial flow `u = v_i + V_perp`, m/s (a start for [`power_from`]; 0 with no
-    /// thrust).
-    pub flow: f64,
     /// P_i, W (shaft).
     pub induced: f64,
     /// P_0, W (shaft).
@@ -121,18 +123,11 @@ pub struct PowerBreakdown {
 /// Induced velocity v_i for hover induced velocity `v_h >= 0`, in-plane speed `v_par >= 0`
 /// and axial speed `v_perp` (climb positive). See the module docs for the method.
 pub fn induced_velocity(v_h: f64, v_par: f64, v_perp: f64) -> f64 {
-    induced_velocity_from(v_h, v_par, v_perp, f64::NAN)
+    induced_velocity_sq(v_h * v_h, v_par, v_perp)
 }
 
-/// [`induced_velocity`] with Newton started from the axial flow `start` when it is above
-/// `max(0, v_perp)` (otherwise, NaN included, from the module's `u_0`).
-pub fn induced_velocity_from(v_h: f64, v_par: f64, v_perp: f64, start: f64) -> f64 {
-    induced_velocity_sq(v_h * v_h, v_h, v_par, v_perp, start)
-}
-
-/// [`induced_velocity_from`] given both `vh2 = v_h^2` and `v_h`: the iteration needs only
-/// `vh2` (no square root before it when the start is given).
-fn induced_velocity_sq(vh2: f64, v_h: f64, v_par: f64, v_perp: f64, start: f64) -> f64 {
+/// [`induced_velocity`] for `vh2 = v_h^2`, which is all the iteration needs.
+fn induced_velocity_sq(vh2: f64, v_par: f64, v_perp: f64) -> f64 {
     if vh2.is_nan() || vh2 <= 0.0 {
         return 0.0;
     }
@@ -142,20 +137,47 @@ fn induced_velocity_sq(vh2: f64, v_h: f64, v_par: f64, v_perp: f64, start: f64) 
         return -b; // u = 0: windmill-brake region
     }
     let lo = b.max(0.0);
-    let mut u = if start > lo { start } else { lo + v_h };
+    let u_ax = 0.5 * b + (0.25 * b * b + vh2).sqrt();
+    // The bracket: the root is above `below` and at most `above` (to rounding).
+    let (mut below, mut above) = (lo, u_ax);
+    let mut u = u_ax;
     let vh4 = vh2 * vh2;
-    for _ in 0..50 {
+    for _ in 0..60 {
         let s2 = a2 + u * u;
         let ub = u - b;
         let g = ub * ub * s2 - vh4;
+        if g < 0.0 {
+            below = u;
+        } else {
+            above = u;
+        }
         let dg = 2.0 * ub * (s2 + u * ub);
-        let du = g / dg;
-        u -= du;
+        let mut next = u - g / dg;
+        if !(next >= below && next <= above) {
+            next = off_bracket(next, below, above);
+        }
+        let du = u - next;
+        u = next;
         if du.abs() <= 1e-12 * (1.0 + u.abs()) {
             break;
         }
     }
-    (u.max(b.max(0.0)) - b).max(0.0)
+    (u.max(lo) - b).max(0.0)
+}
+
+/// The safeguard of the induced-velocity iteration, for a Newton step `next` outside the
+/// bracket [`below`, `above`]. Below it: only rounding next to the root can do that, and
+/// `below` is that close to the root. Above it or not finite (G' ~ 0, from `u_ax` rounded
+/// down to max(0, V_perp)): the upper end, where G >= 0. Out of line: the iteration
+/// almost never needs it.
+#[cold]
+#[inline(never)]
+fn off_bracket(next: f64, below: f64, above: f64) -> f64 {
+    if next < below {
+        below
+    } else {
+        above
+    }
 }
 
 /// Electrical power for delivered thrust `thrust` (N), density `rho`, NED velocity `vel` and
@@ -167,24 +189,10 @@ pub fn power(
     vel: &Vector3<f64>,
     axis_up: &Vector3<f64>,
 ) -> PowerBreakdown {
-    power_from(p, thrust, rho, vel, axis_up, f64::NAN)
-}
-
-/// [`power`] with the induced-velocity iteration started from the axial flow `start` (see
-/// [`induced_velocity_from`]): the same root, found in fewer steps from a nearby one.
-pub fn power_from(
-    p: &PowerParams,
-    thrust: f64,
-    rho: f64,
-    vel: &Vector3<f64>,
-    axis_up: &Vector3<f64>,
-    start: f64,
-) -> PowerBreakdown {
     if thrust.is_nan() || thrust <= 0.0 {
         return PowerBreakdown {
             v_h: 0.0,
             v_i: 0.0,
-            flow: 0.0,
             induced: 0.0,
             profile: 0.0,
             parasite: 0.0,
@@ -197,7 +205,7 @@ pub fn power_from(
     let v_h = vh2.sqrt();
     let v_perp = vel.dot(axis_up);
     let v_par = (vel - axis_up * v_perp).norm();
-    let v_i = induced_velocity_sq(vh2, v_h, v_par, v_perp, start);
+    let v_i = induced_velocity_sq(vh2, v_par, v_perp);
     let induced = (thrust * (v_i + v_perp) * (1.0 / p.figure_of_merit)).max(0.0);
     let mu = v_par * (1.0 / p.tip_speed);
     let profile = p.profile_fraction * thrust * v_h * (1.0 + 4.65 * mu * mu);
@@ -208,7 +216,6 @@ pub fn power_from(
     PowerBreakdown {
         v_h,
         v_i,
-        flow: v_i + v_perp,
         induced,
         profile,
         parasite,
@@ -276,6 +283,78 @@ mod tests {
         let vi = induced_velocity(vh, 1e4, 0.0);
         assert!((vi - vh * vh / 1e4).abs() < 1e-9);
         assert_eq!(induced_velocity(0.0, 3.0, -2.0), 0.0);
+    }
+
+    #[test]
+    fn induced_velocity_solves_its_equation_over_the_flight_envelope() {
+        // Random points (v_h 0.05-20 m/s, V_par 0-60 m/s, |V_perp| <= 60 m/s): the residual
+        // of the unsquared equation, relative to v_h, is at the tolerance, in the normal
+        // working state (u >= 0), and the result is the same as bisection on F finds.
+        let mut rng = crate::math::rng::Rng::new(5);
+        let mut worst = 0.0f64;
+        for _ in 0..20_000 {
+            let vh = 0.05 + 19.95 * rng.next_f64();
+            let vpar = 60.0 * rng.next_f64();
+            let vperp = 120.0 * rng.next_f64() - 60.0;
+            let vi = induced_velocity(vh, vpar, vperp);
+            assert!(vi.is_finite() && vi >= 0.0, "{vh} {vpar} {vperp}");
+            if vperp < 0.0 && -vperp * vpar >= vh * vh {
+                assert_eq!(vi, -vperp);
+                continue;
+            }
+            let f = |u: f64| (u - vperp) * (vpar * vpar + u * u).sqrt() - vh * vh;
+            let (mut lo, mut hi) = (vperp.max(0.0), vperp.max(0.0) + vh);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if f(mid) < 0.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            worst = worst.max(((vi + vperp) - 0.5 * (lo + hi)).abs() / (1.0 + vh));
+        }
+        assert!(worst <= 1e-10, "Newton and bisection differ by {worst:e}");
+    }
+
+    #[test]
+    fn induced_velocity_is_smooth_at_the_last_bit() {
+        // One ulp more of v_h moves the root by about one ulp, not by the iteration's
+        // tolerance: the iteration converges to the root to rounding, it does not stop
+        // somewhere within 1e-12 of it (a safeguard that bisected on a rounding-level
+        // undershoot did, and made the plant's power jump by 1e-12 between neighbours).
+        let mut rng = crate::math::rng::Rng::new(11);
+        let mut worst = 0.0f64;
+        for _ in 0..20_000 {
+            let vh = 0.05 + 19.95 * rng.next_f64();
+            let vpar = 10f64.powf(-6.0 + 7.7 * rng.next_f64());
+            let vperp = (2.0 * rng.next_f64() - 1.0) * 10f64.powf(-7.0 + 8.7 * rng.next_f64());
+            let a = induced_velocity(vh, vpar, vperp);
+            let b = induced_velocity(vh * (1.0 + f64::EPSILON), vpar, vperp);
+            worst = worst.max((a - b).abs() / (a + vperp.abs()));
+        }
+        assert!(
+            worst <= 2e-14,
+            "one ulp of v_h moved v_i by {worst:e} relative"
+        );
+    }
+
+    #[test]
+    fn induced_velocity_with_vanishing_thrust_in_a_climb() {
+        // v_h far below one ulp of V_perp: u_ax rounds to V_perp, where G' = 0. The result
+        // is the axial root v_i = v_h^2 / V_perp (to first order), never inf or NaN.
+        for &vh in &[1e-8, 1e-12, 8.6e-16, 1e-17, 1e-30, 1e-100] {
+            for &vperp in &[10.0, 1e3] {
+                let vi = induced_velocity(vh, 0.0, vperp);
+                assert!(vi.is_finite() && vi >= 0.0, "{vh} {vperp}: {vi}");
+                assert!(
+                    vi <= vh * vh / vperp * (1.0 + 1e-6) + 1e-12,
+                    "{vh} {vperp}: {vi}"
+                );
+                let vi = induced_velocity(vh, 3.0, vperp);
+                assert!(vi.is_finite() && vi >= 0.0, "{vh} {vperp}: {vi}");
+            }
+        }
     }
 
     #[test]

@@ -5,7 +5,7 @@ use super::atmosphere::DensityNear;
 use super::charger::{on_pad, Charger};
 use super::ground::{classify_touchdown, lifts_off, CrashCause, Touchdown};
 use super::params::{BatterySource, PlantParams, ThrustModelKind};
-use super::power::power_from;
+use super::power::power;
 use super::rigid_body::{
     acceleration, body_z_axis, level_keep_yaw, normalize, quat_derivative, StateVec, IP, IQ, ISOC,
     ISOE, IV, IW,
@@ -15,7 +15,6 @@ use crate::battery::thrust_loss::{loaded_voltage_full, ThrustLossModel};
 use crate::math::{check_range, substep_count, ParamError, StepError};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
-use std::cell::Cell;
 use std::fmt;
 
 /// Inputs of one communication step (held constant over it).
@@ -254,9 +253,6 @@ pub struct Algebraic {
     pub brownout: bool,
     /// No external voltage (external mode, ext voltage <= 0).
     pub no_voltage: bool,
-    /// Total axial flow through the rotors `v_i + V_perp`, m/s (the root of the power
-    /// model's induced-velocity equation; 0 without thrust).
-    pub flow: f64,
 }
 
 /// Rising-edge flags so that each event kind is reported once per occurrence.
@@ -287,14 +283,6 @@ struct Ctx {
 struct Anchor {
     rho: DensityNear,
     ocv: OcvNear,
-}
-
-/// What the evaluations of one internal step share.
-struct Near {
-    rho: DensityNear,
-    ocv: OcvNear,
-    /// Axial flow to start the induced-velocity iteration from (NaN: the cold start).
-    flow: f64,
 }
 
 /// The body z axis `R e3` (NED) at the attitude of `x`.
@@ -367,7 +355,6 @@ impl Plant {
                 soc: battery.soc,
                 brownout: false,
                 no_voltage: false,
-                flow: 0.0,
             },
             battery,
             params,
@@ -460,15 +447,6 @@ impl Plant {
         (1.0 - self.loss_model.loss(soe, u_l)) * (1.0 - self.params.extra_loss)
     }
 
-    /// The expansions at the current anchor, with the cold start of the induced velocity.
-    fn near(&self) -> Near {
-        Near {
-            rho: self.anchor.rho,
-            ocv: self.anchor.ocv,
-            flow: f64::NAN,
-        }
-    }
-
     /// Moves the anchor to the state `x` an internal step starts from if `x` is not covered.
     fn reanchor(&mut self, x: &StateVec) {
         let (h, soe) = (-x[IP + 2], x[ISOE]);
@@ -482,29 +460,22 @@ impl Plant {
 
     /// [`Plant::algebraic`] at a state on its own (the outputs), the anchor unchanged.
     fn algebraic_at(&self, x: &StateVec, ctx: &Ctx) -> Algebraic {
-        self.algebraic(x, ctx, &self.near(), &axis(x))
+        self.algebraic(x, ctx, &axis(x))
     }
 
     /// Thrust, power and battery operating point at state `x` with body z axis `b3` (see the
-    /// module docs); density and U_oc from `near`.
-    fn algebraic(&self, x: &StateVec, ctx: &Ctx, near: &Near, b3: &Vector3<f64>) -> Algebraic {
-        let rho = near.rho.at(-x[IP + 2]);
+    /// module docs); density and U_oc by the expansions about the anchor.
+    fn algebraic(&self, x: &StateVec, ctx: &Ctx, b3: &Vector3<f64>) -> Algebraic {
+        let rho = self.anchor.rho.at(-x[IP + 2]);
         let up = -b3;
         let v = Vector3::new(x[IV], x[IV + 1], x[IV + 2]);
         let pw = &self.params.power;
         let treq = ctx.thrust_req;
-        // Each power evaluation starts its induced-velocity iteration from the axial flow of
-        // the previous one (the nearby root), the first from `near.flow`.
-        let flow = Cell::new(near.flow);
-        let demand = |lam: f64| {
-            let b = power_from(pw, lam * treq, rho, &v, &up, flow.get());
-            flow.set(b.flow);
-            b.total
-        };
+        let demand = |lam: f64| power(pw, lam * treq, rho, &v, &up).total;
         match self.params.battery_source {
             BatterySource::Internal => {
                 let soe = x[ISOE];
-                let ocv = near.ocv.at(self.battery.params(), soe);
+                let ocv = self.anchor.ocv.at(self.battery.params(), soe);
                 let electrical = |p: f64| self.battery.electrical_with_ocv(ocv, soe, p);
                 let (lam_c, p, e) = if !self.loss_model.uses_voltage() {
                     // SOE spline: lambda from the state, no loop.
@@ -555,7 +526,6 @@ impl Plant {
                     soc: x[ISOC].clamp(0.0, 1.0),
                     brownout: e.limited && !depleted,
                     no_voltage: false,
-                    flow: flow.get(),
                 }
             }
             BatterySource::External => {
@@ -581,7 +551,6 @@ impl Plant {
                     soc: soe,
                     brownout: false,
                     no_voltage,
-                    flow: flow.get(),
                 }
             }
         }
@@ -614,10 +583,10 @@ impl Plant {
         dx
     }
 
-    /// The RK4 slope at a stage `x` of the internal step whose expansions are `near`.
-    fn slope(&self, x: &StateVec, ctx: &Ctx, near: &Near) -> StateVec {
+    /// The RK4 slope at a stage `x`.
+    fn slope(&self, x: &StateVec, ctx: &Ctx) -> StateVec {
         let b3 = axis(x);
-        let a = self.algebraic(x, ctx, near, &b3);
+        let a = self.algebraic(x, ctx, &b3);
         self.derivative(x, ctx, &a, &b3)
     }
 
@@ -705,9 +674,8 @@ impl Plant {
         }
         let mut x0 = self.state_vec();
         self.reanchor(&x0);
-        let mut near = self.near();
         let mut b1 = axis(&x0);
-        let mut a1 = self.algebraic(&x0, &ctx, &near, &b1);
+        let mut a1 = self.algebraic(&x0, &ctx, &b1);
         if self.on_ground && !self.crashed {
             let bz = body_z_axis(&self.att);
             let net_down = g - a1.thrust / mass * bz.z + inputs.wind_force.z / mass;
@@ -723,18 +691,17 @@ impl Plant {
                 }
                 x0 = self.state_vec();
                 b1 = axis(&x0);
-                a1 = self.algebraic(&x0, &ctx, &near, &b1);
+                a1 = self.algebraic(&x0, &ctx, &b1);
             }
         }
-        // Classic RK4; the stages start the induced-velocity iteration from the root at x0.
-        near.flow = a1.flow;
+        // Classic RK4.
         let k1 = self.derivative(&x0, &ctx, &a1, &b1);
         let x2 = x0 + k1 * (0.5 * hs);
-        let k2 = self.slope(&x2, &ctx, &near);
+        let k2 = self.slope(&x2, &ctx);
         let x3 = x0 + k2 * (0.5 * hs);
-        let k3 = self.slope(&x3, &ctx, &near);
+        let k3 = self.slope(&x3, &ctx);
         let x4 = x0 + k3 * hs;
-        let k4 = self.slope(&x4, &ctx, &near);
+        let k4 = self.slope(&x4, &ctx);
         let x = x0 + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (hs / 6.0);
 
         // Write back.
@@ -839,8 +806,8 @@ impl Plant {
         Ok(())
     }
 
-    /// Checks of a state restored from bytes: finite, normalized attitude, battery states
-    /// in [0, 1].
+    /// Checks of a state restored from bytes: finite, normalized attitude, the battery's
+    /// checks ([`RintBattery::validate_state`]), expansion references consistent.
     pub fn validate_state(&self) -> Result<(), String> {
         self.params
             .validate()
@@ -860,18 +827,11 @@ impl Plant {
         if (n - 1.0).abs() > 1e-6 {
             return Err(format!("the attitude quaternion has norm {n}, not 1"));
         }
-        for (name, x) in [("SOE", self.battery.soe), ("SOC", self.battery.soc)] {
-            if !(0.0..=1.0).contains(&x) {
-                return Err(format!("{name} = {x} is outside [0, 1]"));
-            }
-        }
+        self.battery.validate_state()?;
         if !(self.anchor.rho.is_consistent()
             && self.anchor.ocv.is_consistent(self.battery.params()))
         {
             return Err("the density or open-circuit-voltage reference is inconsistent".into());
-        }
-        if !(self.battery.r0.is_finite() && self.battery.r0 > 0.0) {
-            return Err(format!("R0 = {} is not a positive number", self.battery.r0));
         }
         Ok(())
     }

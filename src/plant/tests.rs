@@ -804,9 +804,14 @@ fn anchored_expansions_give_the_formulas_along_a_flight() {
         "the SOE must move: {}",
         o.battery_soe
     );
-    // U_oc: rounding only. Power: the induced-velocity iteration stops at 1e-12 (1 + |u|).
+    // Rounding only: U_oc within a few ulp; the density within 10 EPSILON (see
+    // atmosphere), of which the power takes about half (P_i ~ rho^-1/2) plus the
+    // iteration's own rounding.
     assert!(worst_ocv <= 4.0 * f64::EPSILON, "U_oc off by {worst_ocv:e}");
-    assert!(worst_power <= 1e-12, "power off by {worst_power:e}");
+    assert!(
+        worst_power <= 10.0 * f64::EPSILON,
+        "power off by {worst_power:e}"
+    );
 
     // A restored state whose reference does not match its own formula is refused.
     let mut json: serde_json::Value = serde_json::to_value(&plant).unwrap();
