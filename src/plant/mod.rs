@@ -39,11 +39,14 @@
 //!    `V_par = |v - V_perp n|`; induced velocity `v_i` from
 //!    `v_i = v_h^2 / sqrt(V_par^2 + (V_perp + v_i)^2)`, solved by Newton on the axial flow
 //!    `u = v_i + V_perp`: `G(u) = (u - V_perp)^2 (V_par^2 + u^2) - v_h^4` (the equation
-//!    squared), start `u = u_ax = V_perp / 2 + sqrt(V_perp^2 / 4 + v_h^2)` (the root in
-//!    axial flight, an upper bound), `u -= G/G'` with
-//!    `G' = 2 (u - V_perp) (V_par^2 + u^2 + u (u - V_perp))`, safeguarded by the bracket
-//!    of the points evaluated ([`power`]), stop when `|du| <= 1e-12 (1 + |u|)` or after 60
-//!    iterations, then
+//!    squared), from the root `u_s` of the previous evaluation (the previous RK4 stage; the
+//!    last stage of the previous internal step for the first stage and the outputs; kept
+//!    in the state) if `max(0, V_perp) < u_s`, taking `min(u_s, u_ax)`, else from
+//!    `u_ax = V_perp / 2 + sqrt(V_perp^2 / 4 + v_h^2)` (the root in axial flight, an upper
+//!    bound); `u -= G/G'` with `G' = 2 (u - V_perp) (V_par^2 + u^2 + u (u - V_perp))`,
+//!    safeguarded by the bracket of the points evaluated; stop when
+//!    `|du| <= 1e-12 (1 + |u|)` or the error bound `4 K du^2 <= 1e-14 (1 + |u|)`,
+//!    `K = G''/(2 G')`, or after 60 iterations ([`power`] has the details); then
 //!    `v_i = max(u, max(0, V_perp)) - V_perp` (>= 0); if `V_perp < 0` and
 //!    `-V_perp V_par >= v_h^2`, `v_i = -V_perp` (u = 0, no normal-state root).
 //!    `P_i = max(0, T (v_i + V_perp) / power.figure_of_merit)`,

@@ -14,13 +14,21 @@
 //!   convex there. The root lies in `(max(0, V_perp), u_ax]`, where
 //!   `u_ax = V_perp / 2 + sqrt(V_perp^2 / 4 + v_h^2)` is the root with `V_par = 0` (axial
 //!   flight; `G(u_ax) >= 0`). Newton (`u -= G / G'`, no square root in the loop) from
-//!   `u_ax` decreases monotonically to the root: one iteration in hover and axial flight
-//!   (where `u_ax` is the root), 3-4 on the missions' trajectories and manoeuvres, the last
-//!   of them confirming convergence. The points evaluated bracket the root
+//!   `u_ax` decreases monotonically to the root. The points evaluated bracket the root
 //!   (`G < 0` below, `G >= 0` above): a step that leaves the bracket, which only rounding
 //!   next to the root or `G'` rounding to 0 (a thrust so small that `u_ax` rounds to
 //!   `V_perp`) can cause, goes to the end it crossed (the upper end if it is not finite).
-//!   Stop when the step is below `1e-12 (1 + |u|)` or after 60 iterations. If
+//!   Stop when the step `du` is below `1e-12 (1 + |u|)`, or when the error it leaves is
+//!   below `1e-14 (1 + |u|)`: from the right that error is at most `4 K du^2`,
+//!   `K = G'' / (2 G')` at the point the step was taken from (quadratic convergence, G''
+//!   growing with u), so no step is spent to confirm convergence; or after 60 iterations.
+//!   From `u_ax` (v_h = 8 m/s): 1 iteration in hover and axial flight (`u_ax` is the root),
+//!   3 at 0.5 m/s forward, 4-5 at 2-10 m/s.
+//!   A caller that
+//!   knows the root of a nearby problem (the RK4 stages of one internal step) may start
+//!   from it instead ([`power_from`]), within the bracket `(max(0, V_perp), u_ax]`: the
+//!   safeguard keeps any start convergent, a near one saves iterations (the plant, each
+//!   stage from the previous one: 1.4 iterations on average in a manoeuvring flight). If
 //!   `V_perp < 0` and
 //!   `-V_perp V_par >= v_h^2` (fast descent, windmill-brake region, no normal-state root) the
 //!   flow is taken as `u = 0` (`v_i = -V_perp`): induced power 0, continuous at the boundary;
@@ -110,6 +118,8 @@ pub struct PowerBreakdown {
     pub v_h: f64,
     /// Induced velocity v_i, m/s.
     pub v_i: f64,
+    /// Total axial flow `u = v_i + V_perp`, m/s (0 without thrust).
+    pub flow: f64,
     /// P_i, W (shaft).
     pub induced: f64,
     /// P_0, W (shaft).
@@ -123,11 +133,18 @@ pub struct PowerBreakdown {
 /// Induced velocity v_i for hover induced velocity `v_h >= 0`, in-plane speed `v_par >= 0`
 /// and axial speed `v_perp` (climb positive). See the module docs for the method.
 pub fn induced_velocity(v_h: f64, v_par: f64, v_perp: f64) -> f64 {
-    induced_velocity_sq(v_h * v_h, v_par, v_perp)
+    induced_velocity_from(v_h, v_par, v_perp, f64::NAN)
 }
 
-/// [`induced_velocity`] for `vh2 = v_h^2`, which is all the iteration needs.
-fn induced_velocity_sq(vh2: f64, v_par: f64, v_perp: f64) -> f64 {
+/// [`induced_velocity`] with the iteration started from the axial flow `start` when it lies
+/// in `(max(0, v_perp), u_ax)` (otherwise, NaN included, from `u_ax`): for a caller that
+/// knows the root of a nearby problem.
+pub fn induced_velocity_from(v_h: f64, v_par: f64, v_perp: f64, start: f64) -> f64 {
+    induced_velocity_sq(v_h * v_h, v_par, v_perp, start)
+}
+
+/// [`induced_velocity_from`] for `vh2 = v_h^2`, which is all the iteration needs.
+fn induced_velocity_sq(vh2: f64, v_par: f64, v_perp: f64, start: f64) -> f64 {
     if vh2.is_nan() || vh2 <= 0.0 {
         return 0.0;
     }
@@ -140,7 +157,7 @@ fn induced_velocity_sq(vh2: f64, v_par: f64, v_perp: f64) -> f64 {
     let u_ax = 0.5 * b + (0.25 * b * b + vh2).sqrt();
     // The bracket: the root is above `below` and at most `above` (to rounding).
     let (mut below, mut above) = (lo, u_ax);
-    let mut u = u_ax;
+    let mut u = if start > lo { start.min(u_ax) } else { u_ax };
     let vh4 = vh2 * vh2;
     for _ in 0..60 {
         let s2 = a2 + u * u;
@@ -149,16 +166,20 @@ fn induced_velocity_sq(vh2: f64, v_par: f64, v_perp: f64) -> f64 {
         if g < 0.0 {
             below = u;
         } else {
-            above = u;
+            above = above.min(u);
         }
         let dg = 2.0 * ub * (s2 + u * ub);
+        let d2g = 2.0 * (s2 + ub * ub) + 8.0 * u * ub;
         let mut next = u - g / dg;
         if !(next >= below && next <= above) {
             next = off_bracket(next, below, above);
         }
         let du = u - next;
         u = next;
-        if du.abs() <= 1e-12 * (1.0 + u.abs()) {
+        // Converged when the step is negligible, or when the error it leaves is (module
+        // docs): then no step is spent to confirm it.
+        let tol = 1e-14 * (1.0 + u.abs());
+        if du.abs() <= 1e-12 * (1.0 + u.abs()) || 2.0 * d2g * du * du <= tol * dg {
             break;
         }
     }
@@ -189,10 +210,25 @@ pub fn power(
     vel: &Vector3<f64>,
     axis_up: &Vector3<f64>,
 ) -> PowerBreakdown {
+    power_from(p, thrust, rho, vel, axis_up, f64::NAN)
+}
+
+/// [`power`] with the induced-velocity iteration started from the axial flow `start`
+/// ([`induced_velocity_from`]): the root of a nearby problem, such as the previous RK4
+/// stage's [`PowerBreakdown::flow`], saves iterations.
+pub fn power_from(
+    p: &PowerParams,
+    thrust: f64,
+    rho: f64,
+    vel: &Vector3<f64>,
+    axis_up: &Vector3<f64>,
+    start: f64,
+) -> PowerBreakdown {
     if thrust.is_nan() || thrust <= 0.0 {
         return PowerBreakdown {
             v_h: 0.0,
             v_i: 0.0,
+            flow: 0.0,
             induced: 0.0,
             profile: 0.0,
             parasite: 0.0,
@@ -205,7 +241,7 @@ pub fn power(
     let v_h = vh2.sqrt();
     let v_perp = vel.dot(axis_up);
     let v_par = (vel - axis_up * v_perp).norm();
-    let v_i = induced_velocity_sq(vh2, v_par, v_perp);
+    let v_i = induced_velocity_sq(vh2, v_par, v_perp, start);
     let induced = (thrust * (v_i + v_perp) * (1.0 / p.figure_of_merit)).max(0.0);
     let mu = v_par * (1.0 / p.tip_speed);
     let profile = p.profile_fraction * thrust * v_h * (1.0 + 4.65 * mu * mu);
@@ -216,6 +252,7 @@ pub fn power(
     PowerBreakdown {
         v_h,
         v_i,
+        flow: v_i + v_perp,
         induced,
         profile,
         parasite,

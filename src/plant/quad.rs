@@ -5,7 +5,7 @@ use super::atmosphere::DensityNear;
 use super::charger::{on_pad, Charger};
 use super::ground::{classify_touchdown, lifts_off, CrashCause, Touchdown};
 use super::params::{BatterySource, PlantParams, ThrustModelKind};
-use super::power::power;
+use super::power::power_from;
 use super::rigid_body::{
     acceleration, body_z_axis, level_keep_yaw, normalize, quat_derivative, StateVec, IP, IQ, ISOC,
     ISOE, IV, IW,
@@ -15,6 +15,7 @@ use crate::battery::thrust_loss::{loaded_voltage_full, ThrustLossModel};
 use crate::math::{check_range, substep_count, ParamError, StepError};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+use std::cell::Cell;
 use std::fmt;
 
 /// Inputs of one communication step (held constant over it).
@@ -253,6 +254,9 @@ pub struct Algebraic {
     pub brownout: bool,
     /// No external voltage (external mode, ext voltage <= 0).
     pub no_voltage: bool,
+    /// Total axial flow through the rotors `v_i + V_perp`, m/s (the root of the power
+    /// model's induced-velocity equation; 0 without thrust).
+    pub flow: f64,
 }
 
 /// Rising-edge flags so that each event kind is reported once per occurrence.
@@ -308,6 +312,11 @@ pub struct Plant {
     flags: EventFlags,
     time: f64,
     anchor: Anchor,
+    /// The axial flow of the last RK4 stage of the last internal step: where the next
+    /// internal step's induced-velocity iteration starts (any value is safe, see
+    /// [`super::power`]; set only by internal steps, so it does not depend on where the
+    /// communication points fall).
+    flow: f64,
     last: Algebraic,
 }
 
@@ -342,6 +351,7 @@ impl Plant {
             charger: Charger::default(),
             flags: EventFlags::default(),
             time: 0.0,
+            flow: f64::NAN,
             anchor: Anchor {
                 rho: DensityNear::new(-pos.z),
                 ocv: battery.ocv_near(battery.soe),
@@ -355,6 +365,7 @@ impl Plant {
                 soc: battery.soc,
                 brownout: false,
                 no_voltage: false,
+                flow: 0.0,
             },
             battery,
             params,
@@ -460,18 +471,26 @@ impl Plant {
 
     /// [`Plant::algebraic`] at a state on its own (the outputs), the anchor unchanged.
     fn algebraic_at(&self, x: &StateVec, ctx: &Ctx) -> Algebraic {
-        self.algebraic(x, ctx, &axis(x))
+        self.algebraic(x, ctx, &axis(x), self.flow)
     }
 
     /// Thrust, power and battery operating point at state `x` with body z axis `b3` (see the
-    /// module docs); density and U_oc by the expansions about the anchor.
-    fn algebraic(&self, x: &StateVec, ctx: &Ctx, b3: &Vector3<f64>) -> Algebraic {
+    /// module docs); density and U_oc by the expansions about the anchor; the
+    /// induced-velocity iteration starts from the axial flow `start` (NaN: cold).
+    fn algebraic(&self, x: &StateVec, ctx: &Ctx, b3: &Vector3<f64>, start: f64) -> Algebraic {
         let rho = self.anchor.rho.at(-x[IP + 2]);
         let up = -b3;
         let v = Vector3::new(x[IV], x[IV + 1], x[IV + 2]);
         let pw = &self.params.power;
         let treq = ctx.thrust_req;
-        let demand = |lam: f64| power(pw, lam * treq, rho, &v, &up).total;
+        // Each power evaluation starts from the root of the previous one (the voltage law's
+        // loop evaluates several), the first from `start`.
+        let flow = Cell::new(start);
+        let demand = |lam: f64| {
+            let b = power_from(pw, lam * treq, rho, &v, &up, flow.get());
+            flow.set(b.flow);
+            b.total
+        };
         match self.params.battery_source {
             BatterySource::Internal => {
                 let soe = x[ISOE];
@@ -526,6 +545,7 @@ impl Plant {
                     soc: x[ISOC].clamp(0.0, 1.0),
                     brownout: e.limited && !depleted,
                     no_voltage: false,
+                    flow: flow.get(),
                 }
             }
             BatterySource::External => {
@@ -551,6 +571,7 @@ impl Plant {
                     soc: soe,
                     brownout: false,
                     no_voltage,
+                    flow: flow.get(),
                 }
             }
         }
@@ -583,11 +604,12 @@ impl Plant {
         dx
     }
 
-    /// The RK4 slope at a stage `x`.
-    fn slope(&self, x: &StateVec, ctx: &Ctx) -> StateVec {
+    /// The RK4 slope at a stage `x`, the induced-velocity iteration started from `start`;
+    /// and the axial flow found there.
+    fn slope(&self, x: &StateVec, ctx: &Ctx, start: f64) -> (StateVec, f64) {
         let b3 = axis(x);
-        let a = self.algebraic(x, ctx, &b3);
-        self.derivative(x, ctx, &a, &b3)
+        let a = self.algebraic(x, ctx, &b3, start);
+        (self.derivative(x, ctx, &a, &b3), a.flow)
     }
 
     /// Requested thrust: `clamp(thrust_cmd, 0, thrust_max)` when armed and not crashed.
@@ -675,7 +697,7 @@ impl Plant {
         let mut x0 = self.state_vec();
         self.reanchor(&x0);
         let mut b1 = axis(&x0);
-        let mut a1 = self.algebraic(&x0, &ctx, &b1);
+        let mut a1 = self.algebraic(&x0, &ctx, &b1, self.flow);
         if self.on_ground && !self.crashed {
             let bz = body_z_axis(&self.att);
             let net_down = g - a1.thrust / mass * bz.z + inputs.wind_force.z / mass;
@@ -691,17 +713,20 @@ impl Plant {
                 }
                 x0 = self.state_vec();
                 b1 = axis(&x0);
-                a1 = self.algebraic(&x0, &ctx, &b1);
+                a1 = self.algebraic(&x0, &ctx, &b1, self.flow);
             }
         }
-        // Classic RK4.
+        // Classic RK4. Each stage starts the induced-velocity iteration from the root of
+        // the one before (the first from the last stage of the previous internal step):
+        // the same root to rounding, found in fewer iterations.
         let k1 = self.derivative(&x0, &ctx, &a1, &b1);
         let x2 = x0 + k1 * (0.5 * hs);
-        let k2 = self.slope(&x2, &ctx);
+        let (k2, f2) = self.slope(&x2, &ctx, a1.flow);
         let x3 = x0 + k2 * (0.5 * hs);
-        let k3 = self.slope(&x3, &ctx);
+        let (k3, f3) = self.slope(&x3, &ctx, f2);
         let x4 = x0 + k3 * hs;
-        let k4 = self.slope(&x4, &ctx);
+        let (k4, f4) = self.slope(&x4, &ctx, f3);
+        self.flow = f4;
         let x = x0 + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (hs / 6.0);
 
         // Write back.

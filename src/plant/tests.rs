@@ -804,14 +804,11 @@ fn anchored_expansions_give_the_formulas_along_a_flight() {
         "the SOE must move: {}",
         o.battery_soe
     );
-    // Rounding only: U_oc within a few ulp; the density within 10 EPSILON (see
-    // atmosphere), of which the power takes about half (P_i ~ rho^-1/2) plus the
-    // iteration's own rounding.
+    // U_oc: rounding only, a few ulp. Power: the density within 10 EPSILON (see
+    // atmosphere), of which P_i ~ rho^-1/2 takes half, and the induced-velocity iteration,
+    // accurate to 1e-14 (1 + |u|) in u (P_i ~ u, u ~ 8 m/s): 1.2e-14 + 1.1e-15.
     assert!(worst_ocv <= 4.0 * f64::EPSILON, "U_oc off by {worst_ocv:e}");
-    assert!(
-        worst_power <= 10.0 * f64::EPSILON,
-        "power off by {worst_power:e}"
-    );
+    assert!(worst_power <= 1.4e-14, "power off by {worst_power:e}");
 
     // A restored state whose reference does not match its own formula is refused.
     let mut json: serde_json::Value = serde_json::to_value(&plant).unwrap();
