@@ -351,7 +351,7 @@ impl Plant {
             charger: Charger::default(),
             flags: EventFlags::default(),
             time: 0.0,
-            flow: f64::NAN,
+            flow: 0.0, // the cold start
             anchor: Anchor {
                 rho: DensityNear::new(-pos.z),
                 ocv: battery.ocv_near(battery.soe),
