@@ -41,7 +41,7 @@
 //!    `u = v_i + V_perp`: `G(u) = (u - V_perp)^2 (V_par^2 + u^2) - v_h^4` (the equation
 //!    squared), from the root `u_s` of the previous evaluation (the previous RK4 stage; the
 //!    last stage of the previous internal step for the first stage and the outputs; kept
-//!    in the state) if `max(0, V_perp) < u_s`, taking `min(u_s, u_ax)`, else from
+//!    in the state) if `max(0, V_perp) < u_s`, else from
 //!    `u_ax = V_perp / 2 + sqrt(V_perp^2 / 4 + v_h^2)` (the root in axial flight, an upper
 //!    bound); `u -= G/G'` with `G' = 2 (u - V_perp) (V_par^2 + u^2 + u (u - V_perp))`,
 //!    safeguarded by the bracket of the points evaluated; stop when

@@ -26,7 +26,9 @@
 //!   3 at 0.5 m/s forward, 4-5 at 2-10 m/s.
 //!   A caller that
 //!   knows the root of a nearby problem (the RK4 stages of one internal step) may start
-//!   from it instead ([`power_from`]), within the bracket `(max(0, V_perp), u_ax]`: the
+//!   from it instead ([`power_from`]) if it is above `max(0, V_perp)` (a start above
+//!   `u_ax` is not compared with it first, so the iteration need not wait for `u_ax`'s
+//!   square root; the bracket brings a step above `u_ax` back to it): the
 //!   safeguard keeps any start convergent, a near one saves iterations (the plant, each
 //!   stage from the previous one: 1.4 iterations on average in a manoeuvring flight). If
 //!   `V_perp < 0` and
@@ -136,8 +138,8 @@ pub fn induced_velocity(v_h: f64, v_par: f64, v_perp: f64) -> f64 {
     induced_velocity_from(v_h, v_par, v_perp, f64::NAN)
 }
 
-/// [`induced_velocity`] with the iteration started from the axial flow `start` when it lies
-/// in `(max(0, v_perp), u_ax)` (otherwise, NaN included, from `u_ax`): for a caller that
+/// [`induced_velocity`] with the iteration started from the axial flow `start` when it is
+/// above `max(0, v_perp)` (otherwise, NaN included, from `u_ax`): for a caller that
 /// knows the root of a nearby problem.
 pub fn induced_velocity_from(v_h: f64, v_par: f64, v_perp: f64, start: f64) -> f64 {
     induced_velocity_sq(v_h * v_h, v_par, v_perp, start)
@@ -157,7 +159,7 @@ fn induced_velocity_sq(vh2: f64, v_par: f64, v_perp: f64, start: f64) -> f64 {
     let u_ax = 0.5 * b + (0.25 * b * b + vh2).sqrt();
     // The bracket: the root is above `below` and at most `above` (to rounding).
     let (mut below, mut above) = (lo, u_ax);
-    let mut u = if start > lo { start.min(u_ax) } else { u_ax };
+    let mut u = if start > lo { start } else { u_ax };
     let vh4 = vh2 * vh2;
     for _ in 0..60 {
         let s2 = a2 + u * u;
