@@ -17,9 +17,10 @@
 //!   `u_ax` decreases monotonically to the root. The points evaluated bracket the root
 //!   (`G < 0` below, `G >= 0` above): a step that leaves the bracket, which only rounding
 //!   next to the root or `G'` rounding to 0 (a thrust so small that `u_ax` rounds to
-//!   `V_perp`) can cause, goes to the end it crossed (the upper end if it is not finite).
-//!   Stop when the step `du` is below `1e-12 (1 + |u|)`, or when the error it leaves is
-//!   below `1e-14 (1 + |u|)`: from the right that error is at most `4 K du^2`,
+//!   `V_perp`), or a start far above the root, can cause, goes to the end it crossed (the
+//!   upper end if it is not finite). Stop when the step `du` is below `1e-12 (1 + |u|)`,
+//!   or when a Newton step taken from the right of the root (`G >= 0`, kept in the
+//!   bracket) leaves an error below `1e-14 (1 + |u|)`: that error is at most `4 K du^2`,
 //!   `K = G'' / (2 G')` at the point the step was taken from (quadratic convergence, G''
 //!   growing with u), so no step is spent to confirm convergence; or after 60 iterations.
 //!   From `u_ax` (v_h = 8 m/s): 1 iteration in hover and axial flight (`u_ax` is the root),
@@ -173,15 +174,18 @@ fn induced_velocity_sq(vh2: f64, v_par: f64, v_perp: f64, start: f64) -> f64 {
         let dg = 2.0 * ub * (s2 + u * ub);
         let d2g = 2.0 * (s2 + ub * ub) + 8.0 * u * ub;
         let mut next = u - g / dg;
+        // A Newton step from the right of the root (the bound below holds only there).
+        let mut from_right = g >= 0.0;
         if !(next >= below && next <= above) {
             next = off_bracket(next, below, above);
+            from_right = false;
         }
         let du = u - next;
         u = next;
-        // Converged when the step is negligible, or when the error it leaves is (module
-        // docs): then no step is spent to confirm it.
+        // Converged when the step is negligible, or when the error a Newton step from the
+        // right leaves is (module docs): then no step is spent to confirm it.
         let tol = 1e-14 * (1.0 + u.abs());
-        if du.abs() <= 1e-12 * (1.0 + u.abs()) || 2.0 * d2g * du * du <= tol * dg {
+        if du.abs() <= 1e-12 * (1.0 + u.abs()) || (from_right && 2.0 * d2g * du * du <= tol * dg) {
             break;
         }
     }
@@ -354,6 +358,41 @@ mod tests {
             worst = worst.max(((vi + vperp) - 0.5 * (lo + hi)).abs() / (1.0 + vh));
         }
         assert!(worst <= 1e-10, "Newton and bisection differ by {worst:e}");
+    }
+
+    #[test]
+    fn induced_velocity_converges_from_any_start() {
+        // Random physical points and starts anywhere: at the bracket's lower end and just
+        // above it (G' = 0 there), at the root, just and far above it, above u_ax, NaN,
+        // negative. The same root as the cold start, to the iteration's accuracy.
+        let mut rng = crate::math::rng::Rng::new(5);
+        let mut worst = 0.0f64;
+        for _ in 0..20_000 {
+            let vh = 0.05 + 19.95 * rng.next_f64();
+            let vpar = 60.0 * rng.next_f64();
+            let vperp = 120.0 * rng.next_f64() - 60.0;
+            let cold = induced_velocity(vh, vpar, vperp);
+            let lo = vperp.max(0.0);
+            let u = cold + vperp;
+            for start in [
+                lo,
+                lo + f64::EPSILON * (1.0 + lo),
+                lo + 1e-12 * (u - lo),
+                lo + 1e-6 * (u - lo),
+                u * (1.0 - 1e-4),
+                u,
+                u * (1.0 + 1e-4),
+                u * 1e6,
+                f64::INFINITY,
+                f64::NAN,
+                -1.0,
+            ] {
+                let warm = induced_velocity_from(vh, vpar, vperp, start);
+                assert!(warm.is_finite(), "{vh} {vpar} {vperp} from {start}");
+                worst = worst.max((warm - cold).abs() / (1.0 + cold));
+            }
+        }
+        assert!(worst <= 1e-12, "warm and cold starts differ by {worst:e}");
     }
 
     #[test]
