@@ -328,17 +328,24 @@ mod tests {
         assert_eq!(induced_velocity(0.0, 3.0, -2.0), 0.0);
     }
 
+    /// 20,000 random (v_h, V_par, V_perp) of the flight envelope: v_h 0.05-20 m/s,
+    /// V_par 0-60 m/s, |V_perp| <= 60 m/s (always the same points).
+    fn envelope_points() -> impl Iterator<Item = (f64, f64, f64)> {
+        let mut rng = crate::math::rng::Rng::new(5);
+        (0..20_000).map(move |_| {
+            let vh = 0.05 + 19.95 * rng.next_f64();
+            let vpar = 60.0 * rng.next_f64();
+            (vh, vpar, 120.0 * rng.next_f64() - 60.0)
+        })
+    }
+
     #[test]
     fn induced_velocity_solves_its_equation_over_the_flight_envelope() {
         // Random points (v_h 0.05-20 m/s, V_par 0-60 m/s, |V_perp| <= 60 m/s): the residual
         // of the unsquared equation, relative to v_h, is at the tolerance, in the normal
         // working state (u >= 0), and the result is the same as bisection on F finds.
-        let mut rng = crate::math::rng::Rng::new(5);
         let mut worst = 0.0f64;
-        for _ in 0..20_000 {
-            let vh = 0.05 + 19.95 * rng.next_f64();
-            let vpar = 60.0 * rng.next_f64();
-            let vperp = 120.0 * rng.next_f64() - 60.0;
+        for (vh, vpar, vperp) in envelope_points() {
             let vi = induced_velocity(vh, vpar, vperp);
             assert!(vi.is_finite() && vi >= 0.0, "{vh} {vpar} {vperp}");
             if vperp < 0.0 && -vperp * vpar >= vh * vh {
@@ -365,12 +372,8 @@ mod tests {
         // Random physical points and starts anywhere: at the bracket's lower end and just
         // above it (G' = 0 there), at the root, just and far above it, above u_ax, NaN,
         // negative. The same root as the cold start, to the iteration's accuracy.
-        let mut rng = crate::math::rng::Rng::new(5);
         let mut worst = 0.0f64;
-        for _ in 0..20_000 {
-            let vh = 0.05 + 19.95 * rng.next_f64();
-            let vpar = 60.0 * rng.next_f64();
-            let vperp = 120.0 * rng.next_f64() - 60.0;
+        for (vh, vpar, vperp) in envelope_points() {
             let cold = induced_velocity(vh, vpar, vperp);
             let lo = vperp.max(0.0);
             let u = cold + vperp;

@@ -699,8 +699,7 @@ impl Plant {
         let mut b1 = axis(&x0);
         let mut a1 = self.algebraic(&x0, &ctx, &b1, self.flow);
         if self.on_ground && !self.crashed {
-            let bz = body_z_axis(&self.att);
-            let net_down = g - a1.thrust / mass * bz.z + inputs.wind_force.z / mass;
+            let net_down = g - a1.thrust / mass * b1.z + inputs.wind_force.z / mass;
             if lifts_off(net_down) {
                 self.on_ground = false;
                 ctx.held = false;

@@ -170,6 +170,16 @@ def extract(fmu_file: Path, into: Path | None = None) -> Fmu:
     return Fmu(name=name, guid=root.get("guid"), directory=d, variables=variables)
 
 
+def load_all(fmu_files: dict, into_dir, tag: str) -> dict:
+    """Each FMU of ``fmu_files`` (name -> path) extracted into its own ``into_dir(name-tag)``
+    folder, with its own copy of the library loaded: name -> (Fmu, Library)."""
+    out = {}
+    for name, path in fmu_files.items():
+        fmu = extract(path, into_dir(f"{name}-{tag}"))
+        out[name] = (fmu, Library(fmu.so))
+    return out
+
+
 class Library:
     """One loaded copy of an FMU's shared library, every function with its prototype."""
 

@@ -105,11 +105,7 @@ def may_set(v: F.Variable, state: str) -> bool:
 @pytest.fixture(scope="module")
 def libs(fmus, tmp_path_factory):
     """Each FMU extracted, its own copy of the library loaded."""
-    out = {}
-    for n in FMUS:
-        fmu = F.extract(fmus[n], tmp_path_factory.mktemp(f"{n}-hostile"))
-        out[n] = (fmu, F.Library(fmu.so))
-    return out
+    return F.load_all({n: fmus[n] for n in FMUS}, tmp_path_factory.mktemp, "hostile")
 
 
 def first_input(fmu: F.Fmu) -> F.Variable:

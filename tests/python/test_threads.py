@@ -32,11 +32,7 @@ STEPS = 1500
 
 @pytest.fixture(scope="module")
 def loaded(fmus, tmp_path_factory):
-    out = {}
-    for n in FMUS:
-        fmu = F.extract(fmus[n], tmp_path_factory.mktemp(f"{n}-threads"))
-        out[n] = (fmu, F.Library(fmu.so))
-    return out
+    return F.load_all({n: fmus[n] for n in FMUS}, tmp_path_factory.mktemp, "threads")
 
 
 def workload(loaded, name: str, k: int, barrier: threading.Barrier | None = None):
