@@ -195,7 +195,7 @@ impl OcvNear {
         let knee = if x == 0.0 {
             self.knee0
         } else if x.abs() <= NEAR_X_MAX {
-            self.knee0 * (1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0 - x / 24.0))))
+            self.knee0 * (1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0)))))
         } else {
             params.knee(s)
         };
@@ -265,6 +265,14 @@ pub struct RintBattery {
     rng: Rng,
 }
 
+/// `1 / E_crit` (1/J) and `1 / (3600 Q_c)` (1/C), the reciprocals of eqs. (3) and (4),
+/// from [`RintBattery::reciprocals`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reciprocals {
+    energy: f64,
+    charge: f64,
+}
+
 /// Summary of a standalone [`RintBattery::step`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BatteryStepSummary {
@@ -324,12 +332,29 @@ impl RintBattery {
     }
 
     /// (dSOE/dt, dSOC/dt) for an operating point `e` computed at the current R0:
-    /// `-df (P_delivered + I_L^2 R0) / E_crit` and `-df I_L / (3600 Q_c)`.
+    /// `-df (P_delivered + I_L^2 R0) / E_crit` and `-df I_L / (3600 Q_c)`. The power the
+    /// cells give, `P_delivered + I_L^2 R0`, is `U_oc I_L` (eq. (6), `U_L = U_oc - R0 I_L`,
+    /// with `P_delivered = U_L I_L`; also on the brownout and cut-off branches), computed
+    /// so: one product on the current instead of three.
     pub fn derivatives_from(&self, e: &Electrical) -> (f64, f64) {
+        self.derivatives_with(e, &self.reciprocals())
+    }
+
+    /// The reciprocals [`RintBattery::derivatives_with`] multiplies by, for a caller that
+    /// evaluates the derivatives many times with the same parameters.
+    pub fn reciprocals(&self) -> Reciprocals {
+        Reciprocals {
+            energy: 1.0 / self.params.energy_j(),
+            charge: 1.0 / (3600.0 * self.params.capacity_ah),
+        }
+    }
+
+    /// [`RintBattery::derivatives_from`] with reciprocals `r` from
+    /// [`RintBattery::reciprocals`] (the same result, without the divisions).
+    pub fn derivatives_with(&self, e: &Electrical, r: &Reciprocals) -> (f64, f64) {
         let df = self.params.discharge_factor;
-        let p_tot = e.power_delivered + e.current * e.current * self.r0;
-        let dsoe = -df * p_tot * (1.0 / self.params.energy_j());
-        let dsoc = -df * e.current * (1.0 / (3600.0 * self.params.capacity_ah));
+        let dsoe = e.current * (e.ocv * (-df * r.energy));
+        let dsoc = e.current * (-df * r.charge);
         (dsoe, dsoc)
     }
 

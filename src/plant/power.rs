@@ -25,13 +25,13 @@
 //!   growing with u), so no step is spent to confirm convergence; or after 60 iterations.
 //!   From `u_ax` (v_h = 8 m/s): 1 iteration in hover and axial flight (`u_ax` is the root),
 //!   3 at 0.5 m/s forward, 4-5 at 2-10 m/s.
-//!   A caller that
-//!   knows the root of a nearby problem (the RK4 stages of one internal step) may start
-//!   from it instead ([`power_from`]) if it is above `max(0, V_perp)` (a start above
-//!   `u_ax` is not compared with it first, so the iteration need not wait for `u_ax`'s
-//!   square root; the bracket brings a step above `u_ax` back to it): the
-//!   safeguard keeps any start convergent, a near one saves iterations (the plant, each
-//!   stage from the previous one: 1.4 iterations on average in a manoeuvring flight). If
+//!   A caller that knows the root of a nearby problem (the RK4 stages of one internal
+//!   step) may start from it instead ([`power_from`]) if it is above `max(0, V_perp)`.
+//!   The bracket's upper end is then `max(0, V_perp) + v_h`, which is `>= u_ax`
+//!   (`sqrt(x + y) <= sqrt(x) + sqrt(y)`) and costs no square root: a warm start computes
+//!   none. The safeguard keeps any start convergent, and a near one saves
+//!   iterations (the plant, each stage from the previous one: 1.4 iterations on average in
+//!   a manoeuvring flight). If
 //!   `V_perp < 0` and
 //!   `-V_perp V_par >= v_h^2` (fast descent, windmill-brake region, no normal-state root) the
 //!   flow is taken as `u = 0` (`v_i = -V_perp`): induced power 0, continuous at the boundary;
@@ -133,6 +133,84 @@ pub struct PowerBreakdown {
     pub total: f64,
 }
 
+/// The power model's constants derived from its parameters (the disk area and the
+/// reciprocals the terms multiply by), computed once for many evaluations: a plant step
+/// evaluates the model 9 times.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PowerModel {
+    disk_area: f64,
+    inv_figure_of_merit: f64,
+    inv_tip_speed: f64,
+    inv_efficiency: f64,
+    profile_fraction: f64,
+    drag_area: f64,
+    avionics: f64,
+}
+
+impl PowerModel {
+    /// The constants for `p` (validated parameters).
+    pub fn new(p: &PowerParams) -> Self {
+        PowerModel {
+            disk_area: p.disk_area(),
+            inv_figure_of_merit: 1.0 / p.figure_of_merit,
+            inv_tip_speed: 1.0 / p.tip_speed,
+            inv_efficiency: 1.0 / p.efficiency,
+            profile_fraction: p.profile_fraction,
+            drag_area: p.drag_area,
+            avionics: p.avionics,
+        }
+    }
+
+    /// [`power_from`] with these constants.
+    pub fn power_from(
+        &self,
+        thrust: f64,
+        rho: f64,
+        vel: &Vector3<f64>,
+        axis_up: &Vector3<f64>,
+        start: f64,
+    ) -> PowerBreakdown {
+        // The reciprocal depends on the state only, not on the thrust: it is computed
+        // while the thrust is still being worked out.
+        let vh2 = thrust * (1.0 / (2.0 * rho * self.disk_area));
+        // No thrust (also a NaN one, or one so small that v_h^2 underflows).
+        if vh2.is_nan() || vh2 <= 0.0 {
+            return PowerBreakdown {
+                v_h: 0.0,
+                v_i: 0.0,
+                flow: 0.0,
+                induced: 0.0,
+                profile: 0.0,
+                parasite: 0.0,
+                total: self.avionics,
+            };
+        }
+        let v_h = vh2.sqrt();
+        let v_perp = vel.dot(axis_up);
+        // Only V_par^2 is needed (the iteration and mu^2): no square root.
+        let a2 = (vel - axis_up * v_perp).norm_squared();
+        // The flow u = v_i + V_perp >= max(0, V_perp) (v_h^2 > 0), so P_i = T u / FM >= 0.
+        let flow = induced_flow(v_h, vh2, a2, v_perp, start);
+        let induced = thrust * flow * self.inv_figure_of_merit;
+        let mu2 = a2 * (self.inv_tip_speed * self.inv_tip_speed);
+        let profile = self.profile_fraction * thrust * v_h * (1.0 + 4.65 * mu2);
+        let speed = vel.norm();
+        let parasite = 0.5 * rho * self.drag_area * speed * speed * speed;
+        // The terms that do not wait for the induced velocity first.
+        let rest = (profile + parasite) * self.inv_efficiency + self.avionics;
+        let total = (induced * self.inv_efficiency + rest).max(self.avionics);
+        PowerBreakdown {
+            v_h,
+            v_i: flow - v_perp,
+            flow,
+            induced,
+            profile,
+            parasite,
+            total,
+        }
+    }
+}
+
 /// Induced velocity v_i for hover induced velocity `v_h >= 0`, in-plane speed `v_par >= 0`
 /// and axial speed `v_perp` (climb positive). See the module docs for the method.
 pub fn induced_velocity(v_h: f64, v_par: f64, v_perp: f64) -> f64 {
@@ -143,25 +221,34 @@ pub fn induced_velocity(v_h: f64, v_par: f64, v_perp: f64) -> f64 {
 /// above `max(0, v_perp)` (otherwise, NaN included, from `u_ax`): for a caller that
 /// knows the root of a nearby problem.
 pub fn induced_velocity_from(v_h: f64, v_par: f64, v_perp: f64, start: f64) -> f64 {
-    induced_velocity_sq(v_h * v_h, v_par, v_perp, start)
+    // u >= max(0, V_perp) >= V_perp: the difference is >= 0.
+    induced_flow(v_h, v_h * v_h, v_par * v_par, v_perp, start) - v_perp
 }
 
-/// [`induced_velocity_from`] for `vh2 = v_h^2`, which is all the iteration needs.
-fn induced_velocity_sq(vh2: f64, v_par: f64, v_perp: f64, start: f64) -> f64 {
-    if vh2.is_nan() || vh2 <= 0.0 {
-        return 0.0;
-    }
-    let a2 = v_par * v_par;
+/// The total axial flow `u = v_i + V_perp` (module docs) for `v_h`, `vh2 = v_h^2`,
+/// `a2 = V_par^2` and `v_perp`, which is all the iteration needs: `u >= max(0, V_perp)`
+/// if `vh2 > 0`; `V_perp` (v_i = 0) if not.
+fn induced_flow(v_h: f64, vh2: f64, a2: f64, v_perp: f64, start: f64) -> f64 {
     let b = v_perp;
-    if b < 0.0 && -b * v_par >= vh2 {
-        return -b; // u = 0: windmill-brake region
-    }
     let lo = b.max(0.0);
-    let u_ax = 0.5 * b + (0.25 * b * b + vh2).sqrt();
-    // The bracket: the root is above `below` and at most `above` (to rounding).
-    let (mut below, mut above) = (lo, u_ax);
-    let mut u = if start > lo { start } else { u_ax };
+    if vh2.is_nan() || vh2 <= 0.0 {
+        return b; // no thrust: v_i = 0
+    }
     let vh4 = vh2 * vh2;
+    // -V_perp V_par >= v_h^2, squared (both sides >= 0).
+    if b < 0.0 && b * b * a2 >= vh4 {
+        return 0.0; // u = 0 (v_i = -V_perp): windmill-brake region
+    }
+    // The bracket: the root is above `below` and at most `above` (to rounding). From a
+    // start, the upper end is `lo + v_h >= u_ax` (no square root on the way); cold, `u_ax`,
+    // where the iteration starts.
+    let (mut u, mut above) = if start > lo {
+        (start, lo + v_h)
+    } else {
+        let u_ax = 0.5 * b + (0.25 * b * b + vh2).sqrt();
+        (u_ax, u_ax)
+    };
+    let mut below = lo;
     for _ in 0..60 {
         let s2 = a2 + u * u;
         let ub = u - b;
@@ -173,7 +260,9 @@ fn induced_velocity_sq(vh2: f64, v_par: f64, v_perp: f64, start: f64) -> f64 {
         }
         let dg = 2.0 * ub * (s2 + u * ub);
         let d2g = 2.0 * (s2 + ub * ub) + 8.0 * u * ub;
-        let mut next = u - g / dg;
+        // The reciprocal depends on u only: in the first iteration it does not wait for
+        // the thrust (through v_h^4), only the product does.
+        let mut next = u - g * (1.0 / dg);
         // A Newton step from the right of the root (the bound below holds only there).
         let mut from_right = g >= 0.0;
         if !(next >= below && next <= above) {
@@ -189,7 +278,7 @@ fn induced_velocity_sq(vh2: f64, v_par: f64, v_perp: f64, start: f64) -> f64 {
             break;
         }
     }
-    (u.max(lo) - b).max(0.0)
+    u.max(lo)
 }
 
 /// The safeguard of the induced-velocity iteration, for a Newton step `next` outside the
@@ -221,7 +310,8 @@ pub fn power(
 
 /// [`power`] with the induced-velocity iteration started from the axial flow `start`
 /// ([`induced_velocity_from`]): the root of a nearby problem, such as the previous RK4
-/// stage's [`PowerBreakdown::flow`], saves iterations.
+/// stage's [`PowerBreakdown::flow`], saves iterations. A caller evaluating many times
+/// builds the [`PowerModel`] once and calls [`PowerModel::power_from`].
 pub fn power_from(
     p: &PowerParams,
     thrust: f64,
@@ -230,40 +320,7 @@ pub fn power_from(
     axis_up: &Vector3<f64>,
     start: f64,
 ) -> PowerBreakdown {
-    if thrust.is_nan() || thrust <= 0.0 {
-        return PowerBreakdown {
-            v_h: 0.0,
-            v_i: 0.0,
-            flow: 0.0,
-            induced: 0.0,
-            profile: 0.0,
-            parasite: 0.0,
-            total: p.avionics,
-        };
-    }
-    // The reciprocals below depend only on the parameters and the state, not on the thrust:
-    // they are computed while the thrust is still being worked out.
-    let vh2 = thrust * (1.0 / (2.0 * rho * p.disk_area()));
-    let v_h = vh2.sqrt();
-    let v_perp = vel.dot(axis_up);
-    let v_par = (vel - axis_up * v_perp).norm();
-    let v_i = induced_velocity_sq(vh2, v_par, v_perp, start);
-    let induced = (thrust * (v_i + v_perp) * (1.0 / p.figure_of_merit)).max(0.0);
-    let mu = v_par * (1.0 / p.tip_speed);
-    let profile = p.profile_fraction * thrust * v_h * (1.0 + 4.65 * mu * mu);
-    let speed = vel.norm();
-    let parasite = 0.5 * rho * p.drag_area * speed * speed * speed;
-    let total =
-        ((induced + profile + parasite) * (1.0 / p.efficiency) + p.avionics).max(p.avionics);
-    PowerBreakdown {
-        v_h,
-        v_i,
-        flow: v_i + v_perp,
-        induced,
-        profile,
-        parasite,
-        total,
-    }
+    PowerModel::new(p).power_from(thrust, rho, vel, axis_up, start)
 }
 
 #[cfg(test)]

@@ -5,12 +5,12 @@ use super::atmosphere::DensityNear;
 use super::charger::{on_pad, Charger};
 use super::ground::{classify_touchdown, lifts_off, CrashCause, Touchdown};
 use super::params::{BatterySource, PlantParams, ThrustModelKind};
-use super::power::power_from;
+use super::power::PowerModel;
 use super::rigid_body::{
-    acceleration, body_z_axis, level_keep_yaw, normalize, quat_derivative, StateVec, IP, IQ, ISOC,
-    ISOE, IV, IW,
+    acceleration_from, body_z_axis, level_keep_yaw, normalize, quat_derivative,
+    thrustless_acceleration, StateVec, IP, IQ, ISOC, ISOE, IV, IW,
 };
-use crate::battery::rint::{Electrical, OcvNear, RintBattery};
+use crate::battery::rint::{Electrical, OcvNear, Reciprocals, RintBattery};
 use crate::battery::thrust_loss::{loaded_voltage_full, ThrustLossModel};
 use crate::math::{check_range, substep_count, ParamError, StepError};
 use nalgebra::Vector3;
@@ -268,14 +268,22 @@ struct EventFlags {
     no_voltage: bool,
 }
 
-/// Per-internal-step constants.
+/// What holds during an internal step: the inputs, the constants derived from the
+/// parameters (built once per communication step), whether the vehicle is held on the
+/// ground, and the thrust-loss spline piece the step starts in.
+#[derive(Clone, Copy)]
 struct Ctx {
     thrust_req: f64,
     omega_cmd: Vector3<f64>,
-    wind: Vector3<f64>,
     held: bool,
     ext_voltage: f64,
     ext_soe: f64,
+    power: PowerModel,
+    rates: Reciprocals,
+    /// `g e3 + f_e / m` (eq. (1)).
+    thrustless: Vector3<f64>,
+    inv_mass: f64,
+    loss_piece: usize,
 }
 
 /// The references of the density and U_oc expansions ([`DensityNear`], [`OcvNear`]: the
@@ -442,20 +450,30 @@ impl Plant {
         x
     }
 
+    /// The context at the current state for `inputs` and requested thrust `thrust_req`.
     fn ctx(&self, inputs: &PlantInputs, thrust_req: f64) -> Ctx {
         Ctx {
             thrust_req,
             omega_cmd: inputs.omega_cmd,
-            wind: inputs.wind_force,
             held: self.on_ground,
             ext_voltage: inputs.ext_voltage,
             ext_soe: inputs.ext_soe,
+            power: PowerModel::new(&self.params.power),
+            rates: self.battery.reciprocals(),
+            thrustless: thrustless_acceleration(
+                self.params.mass,
+                self.params.g,
+                &inputs.wind_force,
+            ),
+            inv_mass: 1.0 / self.params.mass,
+            loss_piece: self.loss_model.piece_of(self.battery.soe),
         }
     }
 
-    /// Thrust effectiveness of the coupling: `(1 - loss(SOE, U_L)) (1 - thrust.extra_loss)`.
-    fn effectiveness(&self, soe: f64, u_l: f64) -> f64 {
-        (1.0 - self.loss_model.loss(soe, u_l)) * (1.0 - self.params.extra_loss)
+    /// Thrust effectiveness of the coupling: `(1 - loss(SOE, U_L)) (1 - thrust.extra_loss)`,
+    /// the loss spline searched from piece `hint`.
+    fn effectiveness(&self, hint: usize, soe: f64, u_l: f64) -> f64 {
+        (1.0 - self.loss_model.loss_near(hint, soe, u_l)) * (1.0 - self.params.extra_loss)
     }
 
     /// Moves the anchor to the state `x` an internal step starts from if `x` is not covered.
@@ -481,13 +499,14 @@ impl Plant {
         let rho = self.anchor.rho.at(-x[IP + 2]);
         let up = -b3;
         let v = Vector3::new(x[IV], x[IV + 1], x[IV + 2]);
-        let pw = &self.params.power;
+        let pw = &ctx.power;
         let treq = ctx.thrust_req;
+        let hint = ctx.loss_piece;
         // Each power evaluation starts from the root of the previous one (the voltage law's
         // loop evaluates several), the first from `start`.
         let flow = Cell::new(start);
         let demand = |lam: f64| {
-            let b = power_from(pw, lam * treq, rho, &v, &up, flow.get());
+            let b = pw.power_from(lam * treq, rho, &v, &up, flow.get());
             flow.set(b.flow);
             b.total
         };
@@ -498,7 +517,7 @@ impl Plant {
                 let electrical = |p: f64| self.battery.electrical_with_ocv(ocv, soe, p);
                 let (lam_c, p, e) = if !self.loss_model.uses_voltage() {
                     // SOE spline: lambda from the state, no loop.
-                    let lam = self.effectiveness(soe, 0.0);
+                    let lam = self.effectiveness(hint, soe, 0.0);
                     let p = demand(lam);
                     (lam, p, electrical(p))
                 } else if treq > 0.0 {
@@ -507,7 +526,7 @@ impl Plant {
                     let mut lam = 1.0;
                     for _ in 0..8 {
                         let e = electrical(demand(lam));
-                        let new = self.effectiveness(soe, e.voltage);
+                        let new = self.effectiveness(hint, soe, e.voltage);
                         let done = (new - lam).abs() <= 1e-12;
                         lam = new;
                         if done {
@@ -520,11 +539,11 @@ impl Plant {
                     // No thrust requested: P = avionics whatever lambda is.
                     let p = demand(0.0);
                     let e = electrical(p);
-                    (self.effectiveness(soe, e.voltage), p, e)
+                    (self.effectiveness(hint, soe, e.voltage), p, e)
                 };
                 let depleted = soe <= 0.0;
                 let beta = if e.limited {
-                    let av = pw.avionics;
+                    let av = self.params.power.avionics;
                     if p > av && e.power_delivered > av {
                         ((e.power_delivered - av) / (p - av))
                             .powf(2.0 / 3.0)
@@ -552,7 +571,7 @@ impl Plant {
                 let u = ctx.ext_voltage;
                 let no_voltage = u.is_nan() || u <= 0.0;
                 let soe = ctx.ext_soe.clamp(0.0, 1.0);
-                let lam_c = self.effectiveness(soe, u.max(0.0));
+                let lam_c = self.effectiveness(hint, soe, u.max(0.0));
                 let p = demand(lam_c);
                 let lambda = if no_voltage { 0.0 } else { lam_c };
                 let electrical = Electrical {
@@ -578,13 +597,14 @@ impl Plant {
     }
 
     /// State derivative at `x` with body z axis `b3` and algebraic values `a`.
+    #[inline(always)]
     fn derivative(&self, x: &StateVec, ctx: &Ctx, a: &Algebraic, b3: &Vector3<f64>) -> StateVec {
         let mut dx = StateVec::zeros();
         if !ctx.held {
             let q = [x[IQ], x[IQ + 1], x[IQ + 2], x[IQ + 3]];
             let w = Vector3::new(x[IW], x[IW + 1], x[IW + 2]);
             dx.fixed_rows_mut::<3>(IP).copy_from(&x.fixed_rows::<3>(IV));
-            let acc = acceleration(self.params.mass, self.params.g, a.thrust, b3, &ctx.wind);
+            let acc = acceleration_from(&ctx.thrustless, ctx.inv_mass, a.thrust, b3);
             dx.fixed_rows_mut::<3>(IV).copy_from(&acc);
             let dq = quat_derivative(&q, &w);
             for i in 0..4 {
@@ -597,7 +617,7 @@ impl Plant {
             }
         }
         if self.params.battery_source == BatterySource::Internal {
-            let (ds, dc) = self.battery.derivatives_from(&a.electrical);
+            let (ds, dc) = self.battery.derivatives_with(&a.electrical, &ctx.rates);
             dx[ISOE] = ds;
             dx[ISOC] = dc;
         }
@@ -606,6 +626,7 @@ impl Plant {
 
     /// The RK4 slope at a stage `x`, the induced-velocity iteration started from `start`;
     /// and the axial flow found there.
+    #[inline(always)]
     fn slope(&self, x: &StateVec, ctx: &Ctx, start: f64) -> (StateVec, f64) {
         let b3 = axis(x);
         let a = self.algebraic(x, ctx, &b3, start);
@@ -676,19 +697,26 @@ impl Plant {
         }
         self.flags.saturated = saturated;
 
+        let mut ctx = self.ctx(inputs, treq);
         for _ in 0..n {
-            self.substep(inputs, treq, hs, events);
+            self.substep(inputs, &ctx, hs, events);
         }
         self.time += h;
-        let ctx = self.ctx(inputs, treq);
+        ctx.held = self.on_ground;
+        ctx.loss_piece = self.loss_model.piece_of(self.battery.soe);
         self.last = self.algebraic_at(&self.state_vec(), &ctx);
         Ok(())
     }
 
-    fn substep(&mut self, inputs: &PlantInputs, treq: f64, hs: f64, events: &mut Vec<PlantEvent>) {
+    /// One internal step of length `hs` from the context `step` of the communication step.
+    fn substep(&mut self, inputs: &PlantInputs, step: &Ctx, hs: f64, events: &mut Vec<PlantEvent>) {
         let p = &self.params;
         let (mass, g, tau) = (p.mass, p.g, p.rate_time_constant);
-        let mut ctx = self.ctx(inputs, treq);
+        let mut ctx = Ctx {
+            held: self.on_ground,
+            loss_piece: self.loss_model.piece_of(self.battery.soe),
+            ..*step
+        };
         if ctx.held {
             self.omega = Vector3::zeros();
         } else if tau == 0.0 {

@@ -84,7 +84,30 @@ pub fn acceleration(
     body_z: &Vector3<f64>,
     f_e: &Vector3<f64>,
 ) -> Vector3<f64> {
-    Vector3::new(0.0, 0.0, g) - body_z * (thrust / mass) + f_e / mass
+    acceleration_from(
+        &thrustless_acceleration(mass, g, f_e),
+        1.0 / mass,
+        thrust,
+        body_z,
+    )
+}
+
+/// The part of eq. (1) that does not depend on the thrust, `g e3 + f_e / m`: constant while
+/// the external force is.
+pub fn thrustless_acceleration(mass: f64, g: f64, f_e: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(0.0, 0.0, g) + f_e / mass
+}
+
+/// Eq. (1) from its thrust-independent part `rest` ([`thrustless_acceleration`]) and
+/// `inv_mass = 1 / m`: `rest - (T / m) R e3`, a multiplication and a subtraction after the
+/// thrust.
+pub fn acceleration_from(
+    rest: &Vector3<f64>,
+    inv_mass: f64,
+    thrust: f64,
+    body_z: &Vector3<f64>,
+) -> Vector3<f64> {
+    rest - body_z * (thrust * inv_mass)
 }
 
 #[cfg(test)]
