@@ -162,6 +162,7 @@ impl PowerModel {
     }
 
     /// [`power_from`] with these constants.
+    #[inline(always)]
     pub fn power_from(
         &self,
         thrust: f64,
@@ -228,6 +229,7 @@ pub fn induced_velocity_from(v_h: f64, v_par: f64, v_perp: f64, start: f64) -> f
 /// The total axial flow `u = v_i + V_perp` (module docs) for `v_h`, `vh2 = v_h^2`,
 /// `a2 = V_par^2` and `v_perp`, which is all the iteration needs: `u >= max(0, V_perp)`
 /// if `vh2 > 0`; `V_perp` (v_i = 0) if not.
+#[inline(always)]
 fn induced_flow(v_h: f64, vh2: f64, a2: f64, v_perp: f64, start: f64) -> f64 {
     let b = v_perp;
     let lo = b.max(0.0);
@@ -260,9 +262,7 @@ fn induced_flow(v_h: f64, vh2: f64, a2: f64, v_perp: f64, start: f64) -> f64 {
         }
         let dg = 2.0 * ub * (s2 + u * ub);
         let d2g = 2.0 * (s2 + ub * ub) + 8.0 * u * ub;
-        // The reciprocal depends on u only: in the first iteration it does not wait for
-        // the thrust (through v_h^4), only the product does.
-        let mut next = u - g * (1.0 / dg);
+        let mut next = u - g / dg;
         // A Newton step from the right of the root (the bound below holds only there).
         let mut from_right = g >= 0.0;
         if !(next >= below && next <= above) {

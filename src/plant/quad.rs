@@ -495,6 +495,7 @@ impl Plant {
     /// Thrust, power and battery operating point at state `x` with body z axis `b3` (see the
     /// module docs); density and U_oc by the expansions about the anchor; the
     /// induced-velocity iteration starts from the axial flow `start` (NaN: cold).
+    #[inline(always)]
     fn algebraic(&self, x: &StateVec, ctx: &Ctx, b3: &Vector3<f64>, start: f64) -> Algebraic {
         let rho = self.anchor.rho.at(-x[IP + 2]);
         let up = -b3;
