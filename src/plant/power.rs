@@ -26,7 +26,8 @@
 //!   From `u_ax` (v_h = 8 m/s): 1 iteration in hover and axial flight (`u_ax` is the root),
 //!   3 at 0.5 m/s forward, 4-5 at 2-10 m/s.
 //!   A caller that knows the root of a nearby problem (the RK4 stages of one internal
-//!   step) may start from it instead ([`power_from`]) if it is above `max(0, V_perp)`.
+//!   step) may start from it instead ([`PowerModel::power_from`]) if it is above
+//!   `max(0, V_perp)`.
 //!   The bracket's upper end is then `max(0, V_perp) + v_h`, which is `>= u_ax`
 //!   (`sqrt(x + y) <= sqrt(x) + sqrt(y)`) and costs no square root: a warm start computes
 //!   none. The safeguard keeps any start convergent, and a near one saves
@@ -161,7 +162,11 @@ impl PowerModel {
         }
     }
 
-    /// [`power_from`] with these constants.
+    /// [`power`] with these constants and the induced-velocity iteration started from the
+    /// axial flow `start` ([`induced_velocity_from`]): the root of a nearby problem, such
+    /// as the previous RK4 stage's [`PowerBreakdown::flow`], saves iterations. Inlined: in
+    /// the plant's RK4 stages that lets the work beside the chain of dependent operations
+    /// overlap it (BENCHMARKS.md).
     #[inline(always)]
     pub fn power_from(
         &self,
@@ -305,22 +310,7 @@ pub fn power(
     vel: &Vector3<f64>,
     axis_up: &Vector3<f64>,
 ) -> PowerBreakdown {
-    power_from(p, thrust, rho, vel, axis_up, f64::NAN)
-}
-
-/// [`power`] with the induced-velocity iteration started from the axial flow `start`
-/// ([`induced_velocity_from`]): the root of a nearby problem, such as the previous RK4
-/// stage's [`PowerBreakdown::flow`], saves iterations. A caller evaluating many times
-/// builds the [`PowerModel`] once and calls [`PowerModel::power_from`].
-pub fn power_from(
-    p: &PowerParams,
-    thrust: f64,
-    rho: f64,
-    vel: &Vector3<f64>,
-    axis_up: &Vector3<f64>,
-    start: f64,
-) -> PowerBreakdown {
-    PowerModel::new(p).power_from(thrust, rho, vel, axis_up, start)
+    PowerModel::new(p).power_from(thrust, rho, vel, axis_up, f64::NAN)
 }
 
 #[cfg(test)]

@@ -597,7 +597,9 @@ impl Plant {
         }
     }
 
-    /// State derivative at `x` with body z axis `b3` and algebraic values `a`.
+    /// State derivative at `x` with body z axis `b3` and algebraic values `a`. Inlined, as
+    /// [`Plant::slope`] and [`Plant::algebraic`] are: the RK4 stages are one chain of
+    /// dependent operations, and inlined the work beside it overlaps it (BENCHMARKS.md).
     #[inline(always)]
     fn derivative(&self, x: &StateVec, ctx: &Ctx, a: &Algebraic, b3: &Vector3<f64>) -> StateVec {
         let mut dx = StateVec::zeros();
