@@ -512,6 +512,46 @@ mod tests {
     }
 
     #[test]
+    fn soe_rate_is_the_cells_power_on_every_branch() {
+        // dSOE/dt is computed as -df U_oc I / E_crit: eq. (3) with the cells' power
+        // P_delivered + I^2 R0 written as U_oc I (eq. (6)). The two agree to rounding when
+        // the demand is met, in a brownout and at the cut-off: each side is four rounded
+        // operations on the same operating point, and the rounding of I itself enters only
+        // with the factor U_oc - 2 R0 I (small near the maximum power): 4 EPSILON (the
+        // largest difference on these points is 1.7).
+        let b = RintBattery::new(RintParams {
+            discharge_factor: 3.0,
+            ..RintParams::default()
+        })
+        .unwrap();
+        let pmax = |soe: f64| b.params().ocv(soe).powi(2) / (4.0 * b.r0);
+        let e_crit = b.params().energy_j();
+        let mut branches = [0; 3];
+        for &soe in &[1.0, 0.5, 0.05, 0.0] {
+            for p in [0.0, 5.0, 120.0, 0.999 * pmax(soe), 1.5 * pmax(soe), 1e6] {
+                let e = b.electrical_at(soe, p);
+                let branch = match (e.limited, e.current > 0.0) {
+                    (false, _) => 0,
+                    (true, true) => 1,
+                    (true, false) => 2,
+                };
+                branches[branch] += 1;
+                let (ds, dc) = b.derivatives_from(&e);
+                let exact = -3.0 * (e.power_delivered + e.current * e.current * b.r0) / e_crit;
+                assert!(
+                    (ds - exact).abs() <= 4.0 * f64::EPSILON * exact.abs(),
+                    "SOE {soe}, P {p}: {ds} against {exact}"
+                );
+                assert_eq!(dc == 0.0, e.current == 0.0);
+            }
+        }
+        assert!(
+            branches.iter().all(|&n| n > 0),
+            "branches covered: {branches:?}"
+        );
+    }
+
+    #[test]
     fn brownout_and_depletion_never_nan() {
         let b = RintBattery::new(RintParams::default()).unwrap();
         let u = b.params().ocv(0.5);

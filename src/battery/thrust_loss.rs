@@ -125,23 +125,8 @@ impl ThrustLossModel {
     /// Thrust loss 1 - lambda in [0, MAX_LOSS] for state of energy `soe` and loaded voltage
     /// `u_l` (each model uses one of them).
     pub fn loss(&self, soe: f64, u_l: f64) -> f64 {
-        self.loss_near(self.piece_of(soe), soe, u_l)
-    }
-
-    /// The spline piece `soe` is in (0 for the voltage law): a hint for
-    /// [`ThrustLossModel::loss_near`].
-    pub fn piece_of(&self, soe: f64) -> usize {
-        match self {
-            ThrustLossModel::SoeSpline(s) => s.piece_of(soe.clamp(0.0, 1.0)),
-            ThrustLossModel::Voltage { .. } => 0,
-        }
-    }
-
-    /// [`ThrustLossModel::loss`] for an SOE expected in spline piece `hint` (the same
-    /// result for any hint; a right one saves the search).
-    pub fn loss_near(&self, hint: usize, soe: f64, u_l: f64) -> f64 {
         let l = match self {
-            ThrustLossModel::SoeSpline(s) => s.eval_near(hint, soe.clamp(0.0, 1.0)),
+            ThrustLossModel::SoeSpline(s) => s.eval(soe.clamp(0.0, 1.0)),
             ThrustLossModel::Voltage { k_u, u_full } => k_u * (1.0 - u_l / u_full),
         };
         if l.is_nan() {

@@ -215,28 +215,7 @@ impl CubicSpline {
 
     /// s(x).
     pub fn eval(&self, x: f64) -> f64 {
-        self.eval_in(self.piece(x), x)
-    }
-
-    /// The piece `x` belongs to (the end pieces extended outside the range): a hint for
-    /// [`CubicSpline::eval_near`].
-    pub fn piece_of(&self, x: f64) -> usize {
-        self.piece(x)
-    }
-
-    /// s(x) for an `x` expected in piece `hint` (from [`CubicSpline::piece_of`] at a nearby
-    /// point): checks that it is, and searches otherwise, so the result is that of
-    /// [`CubicSpline::eval`] for any hint.
-    pub fn eval_near(&self, hint: usize, x: f64) -> f64 {
-        let last = self.coeffs.len() - 1;
-        let inside = hint <= last
-            && (hint == 0 || x >= self.breaks[hint])
-            && (hint == last || x < self.breaks[hint + 1]);
-        self.eval_in(if inside { hint } else { self.piece(x) }, x)
-    }
-
-    /// s(x) on piece `j`.
-    fn eval_in(&self, j: usize, x: f64) -> f64 {
+        let j = self.piece(x);
         let c = &self.coeffs[j];
         let t = x - self.breaks[j];
         c[0] + t * (c[1] + t * (c[2] + t * c[3]))

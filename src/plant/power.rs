@@ -30,11 +30,11 @@
 //!   `max(0, V_perp)`.
 //!   The bracket's upper end is then `max(0, V_perp) + v_h`, which is `>= u_ax`
 //!   (`sqrt(x + y) <= sqrt(x) + sqrt(y)`) and costs no square root: a warm start computes
-//!   none. The safeguard keeps any start convergent, and a near one saves
-//!   iterations (the plant, each stage from the previous one: 1.4 iterations on average in
-//!   a manoeuvring flight). If
-//!   `V_perp < 0` and
-//!   `-V_perp V_par >= v_h^2` (fast descent, windmill-brake region, no normal-state root) the
+//!   none. The safeguard keeps any start convergent, and a near one saves iterations
+//!   (the plant, each stage from the previous one: 1.6 iterations on average over the
+//!   first 10 s of the default mission, where the root moves by 6e-7 of itself between
+//!   stages in the median). If `V_perp < 0` and `-V_perp V_par >= v_h^2` (fast descent,
+//!   windmill-brake region, no normal-state root) the
 //!   flow is taken as `u = 0` (`v_i = -V_perp`): induced power 0, continuous at the boundary;
 //! - induced power `P_i = T u / figure_of_merit` (includes the climb power `T V_perp`);
 //! - profile power `P_0 = profile_fraction * T v_h * (1 + 4.65 mu^2)`,

@@ -269,8 +269,8 @@ struct EventFlags {
 }
 
 /// What holds during an internal step: the inputs, the constants derived from the
-/// parameters (built once per communication step), whether the vehicle is held on the
-/// ground, and the thrust-loss spline piece the step starts in.
+/// parameters (built once per communication step), and whether the vehicle is held on the
+/// ground.
 #[derive(Clone, Copy)]
 struct Ctx {
     thrust_req: f64,
@@ -283,7 +283,6 @@ struct Ctx {
     /// `g e3 + f_e / m` (eq. (1)).
     thrustless: Vector3<f64>,
     inv_mass: f64,
-    loss_piece: usize,
 }
 
 /// The references of the density and U_oc expansions ([`DensityNear`], [`OcvNear`]: the
@@ -466,14 +465,12 @@ impl Plant {
                 &inputs.wind_force,
             ),
             inv_mass: 1.0 / self.params.mass,
-            loss_piece: self.loss_model.piece_of(self.battery.soe),
         }
     }
 
-    /// Thrust effectiveness of the coupling: `(1 - loss(SOE, U_L)) (1 - thrust.extra_loss)`,
-    /// the loss spline searched from piece `hint`.
-    fn effectiveness(&self, hint: usize, soe: f64, u_l: f64) -> f64 {
-        (1.0 - self.loss_model.loss_near(hint, soe, u_l)) * (1.0 - self.params.extra_loss)
+    /// Thrust effectiveness of the coupling: `(1 - loss(SOE, U_L)) (1 - thrust.extra_loss)`.
+    fn effectiveness(&self, soe: f64, u_l: f64) -> f64 {
+        (1.0 - self.loss_model.loss(soe, u_l)) * (1.0 - self.params.extra_loss)
     }
 
     /// Moves the anchor to the state `x` an internal step starts from if `x` is not covered.
@@ -502,7 +499,6 @@ impl Plant {
         let v = Vector3::new(x[IV], x[IV + 1], x[IV + 2]);
         let pw = &ctx.power;
         let treq = ctx.thrust_req;
-        let hint = ctx.loss_piece;
         // Each power evaluation starts from the root of the previous one (the voltage law's
         // loop evaluates several), the first from `start`.
         let flow = Cell::new(start);
@@ -518,7 +514,7 @@ impl Plant {
                 let electrical = |p: f64| self.battery.electrical_with_ocv(ocv, soe, p);
                 let (lam_c, p, e) = if !self.loss_model.uses_voltage() {
                     // SOE spline: lambda from the state, no loop.
-                    let lam = self.effectiveness(hint, soe, 0.0);
+                    let lam = self.effectiveness(soe, 0.0);
                     let p = demand(lam);
                     (lam, p, electrical(p))
                 } else if treq > 0.0 {
@@ -527,7 +523,7 @@ impl Plant {
                     let mut lam = 1.0;
                     for _ in 0..8 {
                         let e = electrical(demand(lam));
-                        let new = self.effectiveness(hint, soe, e.voltage);
+                        let new = self.effectiveness(soe, e.voltage);
                         let done = (new - lam).abs() <= 1e-12;
                         lam = new;
                         if done {
@@ -540,7 +536,7 @@ impl Plant {
                     // No thrust requested: P = avionics whatever lambda is.
                     let p = demand(0.0);
                     let e = electrical(p);
-                    (self.effectiveness(hint, soe, e.voltage), p, e)
+                    (self.effectiveness(soe, e.voltage), p, e)
                 };
                 let depleted = soe <= 0.0;
                 let beta = if e.limited {
@@ -572,7 +568,7 @@ impl Plant {
                 let u = ctx.ext_voltage;
                 let no_voltage = u.is_nan() || u <= 0.0;
                 let soe = ctx.ext_soe.clamp(0.0, 1.0);
-                let lam_c = self.effectiveness(hint, soe, u.max(0.0));
+                let lam_c = self.effectiveness(soe, u.max(0.0));
                 let p = demand(lam_c);
                 let lambda = if no_voltage { 0.0 } else { lam_c };
                 let electrical = Electrical {
@@ -706,18 +702,15 @@ impl Plant {
         }
         self.time += h;
         ctx.held = self.on_ground;
-        ctx.loss_piece = self.loss_model.piece_of(self.battery.soe);
         self.last = self.algebraic_at(&self.state_vec(), &ctx);
         Ok(())
     }
 
     /// One internal step of length `hs` from the context `step` of the communication step.
     fn substep(&mut self, inputs: &PlantInputs, step: &Ctx, hs: f64, events: &mut Vec<PlantEvent>) {
-        let p = &self.params;
-        let (mass, g, tau) = (p.mass, p.g, p.rate_time_constant);
+        let tau = self.params.rate_time_constant;
         let mut ctx = Ctx {
             held: self.on_ground,
-            loss_piece: self.loss_model.piece_of(self.battery.soe),
             ..*step
         };
         if ctx.held {
@@ -730,7 +723,8 @@ impl Plant {
         let mut b1 = axis(&x0);
         let mut a1 = self.algebraic(&x0, &ctx, &b1, self.flow);
         if self.on_ground && !self.crashed {
-            let net_down = g - a1.thrust / mass * b1.z + inputs.wind_force.z / mass;
+            // Eq. (1), its z component (NED: positive is down).
+            let net_down = acceleration_from(&ctx.thrustless, ctx.inv_mass, a1.thrust, &b1).z;
             if lifts_off(net_down) {
                 self.on_ground = false;
                 ctx.held = false;
