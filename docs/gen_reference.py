@@ -17,7 +17,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "reference.md"
-MODELS = ("QuadPlant", "QuadController", "RintBattery")
+sys.path.insert(0, str(ROOT / "python"))
+from quadsim.fmus import NAMES as MODELS  # noqa: E402  (the workspace's FMU list)
 ORDER = ("input", "output", "parameter", "calculatedParameter", "local", "independent")
 
 

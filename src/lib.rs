@@ -1,31 +1,30 @@
 //! Battery-aware adaptive flight control and mission management for quadrotors, as FMI 2.0
-//! co-simulation FMUs.
+//! co-simulation FMUs: the workspace's crates under one name.
 //!
-//! What is where:
-//! - [`math`]: least-squares splines, the seeded random generator, small vector helpers.
-//! - [`battery`]: the Rint equivalent circuit (paper eqs. 2-8) and the battery-to-thrust
-//!   coupling (section 2.3).
-//! - [`plant`]: the quadrotor rigid body (eq. 1), the momentum-theory power model, ground
-//!   contact and the charging pad.
-//! - [`control`]: the position loop (eqs. 10-17), MRAC, CMRAC and PMRAC (eqs. 23-35) and the
-//!   attitude loop.
-//! - [`mission`]: trajectories, the setpoint generator with generalized time (eqs. 36-42) and
-//!   the hybrid-automaton mission manager (section 5).
-//! - [`model`]: the [`model::Model`] trait the FFI layer drives, and the three FMU models.
-//! - [`files`]: reading the files parameters name (regular files only, with a size limit).
-//! - [`fmi2`]: the only FFI: every `extern "C"` function of the FMI 2.0 co-simulation API.
+//! The code lives in the crates of `crates/`, each built for one concern, and every FMU is
+//! a cdylib of `fmus/` that exports one model (docs/architecture.md draws the map):
+//! - [`math`], [`files`] (crate `quad_core`): least-squares splines, the seeded random
+//!   generator, parameter checks, and reading the files parameters name.
+//! - [`battery`], [`plant`] (crate `quad_physics`): the Rint equivalent circuit (paper
+//!   eqs. 2-8), the battery-to-thrust coupling (section 2.3), the quadrotor rigid body
+//!   (eq. 1), the momentum-theory power model, ground contact and the charging pad.
+//! - [`control`] (crate `quad_control`): the position loop (eqs. 10-17), MRAC, CMRAC and
+//!   PMRAC (eqs. 23-35) and the attitude loop.
+//! - [`mission`] (crate `quad_mission`): trajectories, the setpoint generator with
+//!   generalized time (eqs. 36-42) and the hybrid-automaton mission manager (section 5).
+//! - [`model`], [`fmi2`] (crate `fmi2_export`): the [`model::Model`] trait and the only FFI
+//!   of the workspace, every `extern "C"` function of the FMI 2.0 co-simulation API.
+//! - [`fmu`], [`cosim`], [`calibration`] (crate `quad_models`): the three FMU models, a
+//!   Rust co-simulation master over them, and the endurance flight that calibrates the
+//!   return threshold.
 //!
-//! Everything but [`fmi2`] is plain safe Rust and can be stepped directly from Rust.
-#![deny(unsafe_op_in_unsafe_fn)]
+//! Everything but [`fmi2`] is plain safe Rust and can be stepped directly from Rust; this
+//! crate only re-exports, for the integration tests in `tests/`, `fmu_build` and Rust users.
 
-pub mod battery;
-pub mod calibration;
-pub mod control;
-pub mod cosim;
-pub mod files;
-pub mod fmi2;
-pub mod fmu;
-pub mod math;
-pub mod mission;
-pub mod model;
-pub mod plant;
+pub use fmi2_export as fmi2;
+pub use fmi2_export::model;
+pub use quad_control as control;
+pub use quad_core::{files, math};
+pub use quad_mission as mission;
+pub use quad_models::{calibration, cosim, fmu};
+pub use quad_physics::{battery, plant};

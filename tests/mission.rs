@@ -579,7 +579,7 @@ fn thrust_loss_policy_against_voltage_policy() {
     );
 }
 
-/// Regression (found by this suite, fixed in `src/mission/automaton.rs`): with the voltage
+/// Regression (found by this suite, fixed in `crates/quad_mission/src/automaton.rs`): with the voltage
 /// policy the automaton's filtered voltage was not reset by a recharge, and take-off after
 /// a recharge needs no battery condition
 /// (`ready` is always true), so the first step of the take-off still sees the low voltage
@@ -608,7 +608,7 @@ fn voltage_policy_takes_off_after_a_recharge() {
 /// A discharge 8 times faster than nominal (lawnmower): at dT_crit the loss is already
 /// collapsing faster than the vehicle can land from there (from dT_crit the vehicle touched
 /// down at about 1.9 m/s, with 16 N x 0.4 for 0.8 kg). The thrust-reserve check of the
-/// automaton (`src/mission/reserve.rs`) lands it in place while the thrust still lasts.
+/// automaton (`crates/quad_mission/src/reserve.rs`) lands it in place while the thrust still lasts.
 #[test]
 fn emergency_landing_at_a_much_faster_discharge_does_not_crash() {
     let o = first_cycle(1, 8.0, &[]);

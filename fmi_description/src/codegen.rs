@@ -32,9 +32,17 @@ fn opt_f64(s: &Option<String>) -> String {
     }
 }
 
-/// Generates the Rust source for `md`, implementing `quadfmu::model::VariableAccess` for
-/// the struct named `struct_name` (which must be in scope where the file is included).
-pub fn generate_rust(md: &ModelDescription, guid: &str, struct_name: &str) -> String {
+/// Generates the Rust source for `md`, implementing `<model_path>::VariableAccess` for the
+/// struct named `struct_name` (which must be in scope where the file is included).
+/// `model_path` is the Rust path of the module that defines `VariableInfo`,
+/// `VariableAccess`, `VarType`, `Causality`, `Variability` and `Initial` where the file is
+/// included (`fmi2_export::model` for this workspace's models).
+pub fn generate_rust(
+    md: &ModelDescription,
+    guid: &str,
+    struct_name: &str,
+    model_path: &str,
+) -> String {
     let mut o = String::new();
     let w = &mut o;
     writeln!(
@@ -69,19 +77,19 @@ pub fn generate_rust(md: &ModelDescription, guid: &str, struct_name: &str) -> St
     writeln!(w, "/// Every ScalarVariable of the description, in order.").unwrap();
     writeln!(
         w,
-        "pub static VARIABLES: [crate::model::VariableInfo; {}] = [",
+        "pub static VARIABLES: [{model_path}::VariableInfo; {}] = [",
         md.variables.len()
     )
     .unwrap();
     for v in &md.variables {
         let initial = match v.effective_initial() {
             None => "None".to_string(),
-            Some(i) => format!("Some(crate::model::Initial::{})", i.rust_variant()),
+            Some(i) => format!("Some({model_path}::Initial::{})", i.rust_variant()),
         };
         writeln!(
             w,
-            "    crate::model::VariableInfo {{ name: {:?}, value_reference: {}, ty: crate::model::VarType::{}, \
-             causality: crate::model::Causality::{}, variability: crate::model::Variability::{}, \
+            "    {model_path}::VariableInfo {{ name: {:?}, value_reference: {}, ty: {model_path}::VarType::{}, \
+             causality: {model_path}::Causality::{}, variability: {model_path}::Variability::{}, \
              initial: {initial}, min: {}, max: {} }},",
             v.name,
             v.value_reference,
@@ -95,10 +103,10 @@ pub fn generate_rust(md: &ModelDescription, guid: &str, struct_name: &str) -> St
     }
     writeln!(w, "];").unwrap();
 
-    writeln!(w, "impl crate::model::VariableAccess for {struct_name} {{").unwrap();
+    writeln!(w, "impl {model_path}::VariableAccess for {struct_name} {{").unwrap();
     writeln!(
         w,
-        "    fn variables() -> &'static [crate::model::VariableInfo] {{ &VARIABLES }}"
+        "    fn variables() -> &'static [{model_path}::VariableInfo] {{ &VARIABLES }}"
     )
     .unwrap();
     writeln!(w, "    fn start() -> Self {{").unwrap();
@@ -112,14 +120,14 @@ pub fn generate_rust(md: &ModelDescription, guid: &str, struct_name: &str) -> St
     writeln!(w, "    }}").unwrap();
     writeln!(
         w,
-        "    fn index_of(ty: crate::model::VarType, vr: u32) -> Option<usize> {{"
+        "    fn index_of(ty: {model_path}::VarType, vr: u32) -> Option<usize> {{"
     )
     .unwrap();
     writeln!(w, "        match (ty, vr) {{").unwrap();
     for (i, v) in md.variables.iter().enumerate() {
         writeln!(
             w,
-            "            (crate::model::VarType::{}, {}) => Some({i}),",
+            "            ({model_path}::VarType::{}, {}) => Some({i}),",
             v.ty.as_str(),
             v.value_reference
         )

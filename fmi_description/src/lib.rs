@@ -4,16 +4,18 @@
 //! the file's content, and writes the Rust variable table that the models compile against.
 //!
 //! It is used twice with the same code, so that the two can never disagree:
-//! - by the root crate's `build.rs`, which generates the variable tables;
+//! - by the build script of `quad_models`, which generates the variable tables;
 //! - by `fmu_build`, which writes the packaged `modelDescription.xml` with the same GUID.
 
 mod check;
 mod codegen;
 mod parse;
+mod workspace;
 
 pub use check::check;
 pub use codegen::generate_rust;
 pub use parse::parse;
+pub use workspace::{parse_workspace_fmus, workspace_fmus, WorkspaceFmu};
 
 use std::fmt;
 use std::path::Path;

@@ -29,10 +29,14 @@ mod platforms;
 mod ssp;
 mod xsd;
 
+use fmi_description::WorkspaceFmu;
 use package::{FmuContent, Layout};
 use quadfmu::calibration::{calibrate_by_flight, EnduranceSetup};
 use quadfmu::cosim::Value;
 use quadfmu::fmu::quad_controller::CALIBRATION_RESOURCE;
+
+/// The FMU that ships the calibration of its return threshold as a resource.
+const CALIBRATION_FMU: &str = quadfmu::fmu::quad_controller::MODEL_IDENTIFIER;
 use quadfmu::mission::threshold::Calibration;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -50,29 +54,40 @@ fn target_dir(project: &Path) -> PathBuf {
         .unwrap_or_else(|| project.join("target"))
 }
 
-/// Builds the cdylib natively in release mode (`target/release/libquadfmu.so`, the build
-/// the benchmarks compare) and returns its path.
-fn build_library(project: &Path) -> Result<PathBuf, String> {
+/// The workspace's FMUs (`[[workspace.metadata.fmu]]` in the top-level Cargo.toml).
+fn workspace_fmus(project: &Path) -> Result<Vec<WorkspaceFmu>, String> {
+    fmi_description::workspace_fmus(&project.join("Cargo.toml"))
+}
+
+/// Builds the FMU crates' libraries natively in release mode (`target/release/lib<crate>.so`,
+/// the builds the benchmarks compare) and returns the directory they are in.
+fn build_native(project: &Path, fmus: &[WorkspaceFmu]) -> Result<PathBuf, String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let status = Command::new(cargo)
-        .args(["build", "--release", "--lib", "-p", "quadfmu"])
+        .arg("build")
+        .args(platforms::cargo_build_args(fmus))
         .current_dir(project)
         .status()
         .map_err(|e| format!("cannot run cargo: {e}"))?;
     if !status.success() {
-        return Err("building the library failed".into());
+        return Err("building the libraries failed".into());
     }
-    let lib = target_dir(project).join("release/libquadfmu.so");
-    if lib.is_file() {
-        Ok(lib)
-    } else {
-        Err(format!("the build did not produce {}", lib.display()))
+    let dir = target_dir(project).join("release");
+    for f in fmus {
+        let lib = dir.join(f.built_library(
+            std::env::consts::DLL_PREFIX,
+            std::env::consts::DLL_EXTENSION,
+        ));
+        if !lib.is_file() {
+            return Err(format!("the build did not produce {}", lib.display()));
+        }
     }
+    Ok(dir)
 }
 
 const USAGE: &str = "usage:
   fmu_build [--out DIR] [--calibration FILE]
-      build the library and write QuadPlant.fmu, QuadController.fmu and RintBattery.fmu
+      build the FMU crates and write one FMU per [[workspace.metadata.fmu]] of Cargo.toml
       to DIR (default target/fmu), with the default calibration in the controller (or
       FILE's bytes, checked; e.g. another machine's, for merge), and the SSP system files
       QuadMission.ssp and QuadMissionExtBattery.ssp next to them
@@ -224,9 +239,15 @@ fn run() -> Result<(), String> {
         }
         None => None,
     };
-    let native = build_library(&project)?;
-    println!("native library: {}", native.display());
-    let binaries = platforms::build_all(&project, &target_dir(&project), &platforms::for_host())?;
+    let fmus = workspace_fmus(&project)?;
+    let native = build_native(&project, &fmus)?;
+    println!("native libraries: {}", native.display());
+    let binaries = platforms::build_all(
+        &project,
+        &target_dir(&project),
+        &platforms::for_host(),
+        &fmus,
+    )?;
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let layout = Layout {
         project: project.clone(),
@@ -244,24 +265,22 @@ fn run() -> Result<(), String> {
             cal.to_json_string()
         }
     };
-    let fmus = [
-        FmuContent {
-            model_identifier: "QuadPlant",
-            resources: vec![],
-        },
-        FmuContent {
-            model_identifier: "QuadController",
-            resources: vec![(
-                CALIBRATION_RESOURCE.to_owned(),
-                calibration_json.into_bytes(),
-            )],
-        },
-        FmuContent {
-            model_identifier: "RintBattery",
-            resources: vec![],
-        },
-    ];
-    for f in &fmus {
+    let calibration = Some((
+        CALIBRATION_RESOURCE.to_owned(),
+        calibration_json.into_bytes(),
+    ));
+    let contents: Vec<FmuContent> = fmus
+        .into_iter()
+        .map(|fmu| FmuContent {
+            resources: if fmu.model_identifier == CALIBRATION_FMU {
+                calibration.clone().into_iter().collect()
+            } else {
+                vec![]
+            },
+            fmu,
+        })
+        .collect();
+    for f in &contents {
         let path = package::package(&layout, f, &schema)?;
         println!("wrote {}", path.display());
     }

@@ -2,7 +2,7 @@
 
 use crate::platforms::{self, Built};
 use crate::{docs, xsd};
-use fmi_description::{guid_of, packaged_xml, ModelDescription};
+use fmi_description::{guid_of, packaged_xml, ModelDescription, WorkspaceFmu};
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -10,7 +10,7 @@ use zip::write::SimpleFileOptions;
 
 /// What goes into one FMU besides its description and binary.
 pub struct FmuContent {
-    pub model_identifier: &'static str,
+    pub fmu: WorkspaceFmu,
     /// Extra files for `resources/`: (name inside resources, bytes).
     pub resources: Vec<(String, Vec<u8>)>,
 }
@@ -36,11 +36,8 @@ fn zip_err(e: zip::result::ZipError) -> String {
 
 /// Checks, validates and packages one FMU; returns the path of the archive written.
 pub fn package(layout: &Layout, content: &FmuContent, schema: &Path) -> Result<PathBuf, String> {
-    let id = content.model_identifier;
-    let src = layout
-        .project
-        .join("modelDescription")
-        .join(format!("{id}.xml"));
+    let id = content.fmu.model_identifier.as_str();
+    let src = layout.project.join(content.fmu.description_path());
     let (md, bytes) = ModelDescription::load(&src).map_err(|e| e.to_string())?;
     if md.model_name != id {
         return Err(format!(
@@ -59,7 +56,7 @@ pub fn package(layout: &Layout, content: &FmuContent, schema: &Path) -> Result<P
 
     let mut shipped = Vec::new();
     for built in &layout.binaries {
-        let bytes = platforms::shipped_bytes(built, id, &layout.debug_dir())?;
+        let bytes = platforms::shipped_bytes(built, &content.fmu, &layout.debug_dir())?;
         let p = built.platform;
         shipped.push((
             p.name,

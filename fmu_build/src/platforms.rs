@@ -20,6 +20,7 @@
 //! run at the same time (cargo locks a target directory for the whole build; the last,
 //! single-threaded LTO step of each takes most of its time).
 
+use fmi_description::WorkspaceFmu;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
 
@@ -44,8 +45,8 @@ pub struct Platform {
     triple: &'static str,
     /// The triple's directory under the target directory (without the glibc suffix).
     triple_dir: &'static str,
-    /// The file the build writes.
-    built_file: &'static str,
+    /// The prefix of the file name cargo gives a cdylib (`lib<crate>.so`, `<crate>.dll`).
+    library_prefix: &'static str,
     /// How the shipped copy loses its debug info.
     strip: Strip,
     /// Built with `cargo zigbuild` rather than `cargo build`.
@@ -57,7 +58,7 @@ pub const LINUX64: Platform = Platform {
     extension: "so",
     triple: "x86_64-unknown-linux-gnu.2.17",
     triple_dir: "x86_64-unknown-linux-gnu",
-    built_file: "libquadfmu.so",
+    library_prefix: "lib",
     strip: Strip::Objcopy("objcopy"),
     zig: true,
 };
@@ -67,7 +68,7 @@ pub const WIN64: Platform = Platform {
     extension: "dll",
     triple: "x86_64-pc-windows-gnu",
     triple_dir: "x86_64-pc-windows-gnu",
-    built_file: "quadfmu.dll",
+    library_prefix: "",
     strip: Strip::Objcopy("x86_64-w64-mingw32-objcopy"),
     zig: false,
 };
@@ -85,7 +86,7 @@ pub const DARWIN64: Platform = Platform {
     } else {
         "x86_64-apple-darwin"
     },
-    built_file: "libquadfmu.dylib",
+    library_prefix: "lib",
     strip: Strip::Apple,
     zig: false,
 };
@@ -100,21 +101,46 @@ pub fn for_host() -> Vec<Platform> {
     }
 }
 
-/// A library built for one platform.
+/// The libraries of the FMUs built for one platform.
 pub struct Built {
     pub platform: Platform,
-    pub path: PathBuf,
+    /// The directory cargo wrote them to.
+    dir: PathBuf,
+}
+
+impl Built {
+    /// The library of `fmu` as built (with its debug info).
+    pub fn library(&self, fmu: &WorkspaceFmu) -> PathBuf {
+        self.dir
+            .join(fmu.built_library(self.platform.library_prefix, self.platform.extension))
+    }
 }
 
 fn target_dir_of(target: &Path, p: &Platform) -> PathBuf {
     target.join("platforms").join(p.name)
 }
 
-fn spawn(project: &Path, target: &Path, p: &Platform) -> Result<Child, String> {
+/// The arguments `cargo build` needs to build every FMU crate's library in release mode.
+pub fn cargo_build_args(fmus: &[WorkspaceFmu]) -> Vec<String> {
+    let mut args = vec!["--release".to_owned(), "--lib".to_owned()];
+    for f in fmus {
+        args.push("-p".to_owned());
+        args.push(f.crate_name.clone());
+    }
+    args
+}
+
+fn spawn(
+    project: &Path,
+    target: &Path,
+    p: &Platform,
+    fmus: &[WorkspaceFmu],
+) -> Result<Child, String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut cmd = Command::new(&cargo);
     cmd.arg(if p.zig { "zigbuild" } else { "build" })
-        .args(["--release", "--lib", "-p", "quadfmu", "--target", p.triple])
+        .args(cargo_build_args(fmus))
+        .args(["--target", p.triple])
         .env("CARGO_TARGET_DIR", target_dir_of(target, p))
         .current_dir(project);
     if p.zig {
@@ -141,16 +167,17 @@ fn hint(p: &Platform) -> &'static str {
     }
 }
 
-/// Builds the library for every platform of `platforms`, all at once; returns the paths of
-/// the libraries, in the same order.
+/// Builds the libraries of `fmus` for every platform of `platforms`, all platforms at once;
+/// returns where they are, in the order of `platforms`.
 pub fn build_all(
     project: &Path,
     target: &Path,
     platforms: &[Platform],
+    fmus: &[WorkspaceFmu],
 ) -> Result<Vec<Built>, String> {
     let mut children = Vec::new();
     for p in platforms {
-        children.push((p, spawn(project, target, p)));
+        children.push((p, spawn(project, target, p, fmus)));
     }
     let mut built = Vec::new();
     let mut errors = Vec::new();
@@ -158,17 +185,23 @@ pub fn build_all(
         let status = child.and_then(|mut c| c.wait().map_err(|e| e.to_string()));
         match status {
             Ok(s) if s.success() => {
-                let path = target_dir_of(target, p)
-                    .join(p.triple_dir)
-                    .join("release")
-                    .join(p.built_file);
-                if path.is_file() {
-                    built.push(Built { platform: *p, path });
+                let b = Built {
+                    platform: *p,
+                    dir: target_dir_of(target, p).join(p.triple_dir).join("release"),
+                };
+                let missing: Vec<String> = fmus
+                    .iter()
+                    .map(|f| b.library(f))
+                    .filter(|l| !l.is_file())
+                    .map(|l| l.display().to_string())
+                    .collect();
+                if missing.is_empty() {
+                    built.push(b);
                 } else {
                     errors.push(format!(
                         "{}: the build did not produce {}",
                         p.name,
-                        path.display()
+                        missing.join(", ")
                     ));
                 }
             }
@@ -206,19 +239,21 @@ fn run_tool(p: &Platform, tool: &str, args: &[&std::ffi::OsStr]) -> Result<(), S
     }
 }
 
-/// The library as shipped in the FMU `id`: without debug info or symbol table, with a
+/// The library of `fmu` as shipped: without debug info or symbol table, with a
 /// `.gnu_debuglink` to `debug_dir/<id>.<ext>.debug`, which holds both (written here; on a
 /// Mac a `dsymutil` bundle of that name).
-pub fn shipped_bytes(built: &Built, id: &str, debug_dir: &Path) -> Result<Vec<u8>, String> {
+pub fn shipped_bytes(
+    built: &Built,
+    fmu: &WorkspaceFmu,
+    debug_dir: &Path,
+) -> Result<Vec<u8>, String> {
     let p = &built.platform;
+    let id = &fmu.model_identifier;
+    let library = built.library(fmu);
     std::fs::create_dir_all(debug_dir).map_err(|e| format!("{}: {e}", debug_dir.display()))?;
     let debug = debug_dir.join(format!("{id}.{}.debug", p.extension));
     let stripped = debug_dir.join(format!("{id}.{}.stripped", p.extension));
-    let (built, debug, stripped) = (
-        built.path.as_os_str(),
-        debug.as_os_str(),
-        stripped.as_os_str(),
-    );
+    let (built, debug, stripped) = (library.as_os_str(), debug.as_os_str(), stripped.as_os_str());
     match p.strip {
         Strip::Objcopy(objcopy) => {
             run_tool(p, objcopy, &["--only-keep-debug".as_ref(), built, debug])?;

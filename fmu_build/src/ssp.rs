@@ -46,7 +46,7 @@
 //! Both files are validated against the SSP 1.0 schemas that fmpy ships (or
 //! `$SSP_XSD_DIR`) with xmllint before they are written; an invalid file is not shipped.
 
-use fmi_description::{Causality, ModelDescription, ScalarVariable, VarType};
+use fmi_description::{Causality, ModelDescription, ScalarVariable, VarType, WorkspaceFmu};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::Write;
@@ -638,13 +638,34 @@ fn zip_err(e: zip::result::ZipError) -> String {
     format!("writing the archive: {e}")
 }
 
+/// Every component of `def` is one of the workspace's FMUs (Cargo.toml's list), or an
+/// error naming the component and the FMUs there are.
+fn check_models_are_workspace_fmus(def: &SystemDef, fmus: &[WorkspaceFmu]) -> Result<(), String> {
+    for c in &def.components {
+        if !fmus.iter().any(|f| f.model_identifier == c.model) {
+            let known: Vec<&str> = fmus.iter().map(|f| f.model_identifier.as_str()).collect();
+            return Err(format!(
+                "system {}: component {} is model {}, which is not one of the workspace's \
+                 FMUs ({}; Cargo.toml's [[workspace.metadata.fmu]])",
+                def.name,
+                c.name,
+                c.model,
+                known.join(", ")
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Resolves, validates and writes every system of [`systems`] into `out_dir`, which must
 /// already hold the FMUs. Returns the paths written.
 pub fn write_all(project: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, String> {
     let schemas = find_schema_dir(project)?;
     let md_dir = project.join("modelDescription");
+    let fmus = fmi_description::workspace_fmus(&project.join("Cargo.toml"))?;
     let mut written = Vec::new();
     for def in systems() {
+        check_models_are_workspace_fmus(&def, &fmus)?;
         let sys = resolve(&def, &md_dir)?;
         let ssd = ssd_xml(&sys);
         let ssv = ssv_xml(&sys);
@@ -786,6 +807,22 @@ mod tests {
             ssd.contains("<osp:FixedStepAlgorithm baseStepSize=\"0.002\" numWorkerThreads=\"0\"/>")
         );
         assert!(ssd.contains("source=\"resources/RintBattery.fmu\""));
+    }
+
+    #[test]
+    fn every_component_is_a_workspace_fmu_or_the_system_is_refused() {
+        let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("../Cargo.toml");
+        let fmus = fmi_description::workspace_fmus(&manifest).unwrap();
+        for def in systems() {
+            check_models_are_workspace_fmus(&def, &fmus).unwrap();
+        }
+        let mut def = systems().remove(0);
+        def.components[0].model = "QuadControler";
+        let e = check_models_are_workspace_fmus(&def, &fmus).unwrap_err();
+        assert!(
+            e.contains("model QuadControler, which is not one of"),
+            "{e}"
+        );
     }
 
     #[test]

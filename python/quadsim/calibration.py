@@ -12,7 +12,7 @@ battery FMU coupled to the plant) runs the same test through fmpy with this modu
 1. :func:`endurance_record` flies QuadController.fmu (``trajectory = 3`` hover over the pad,
    ``mission_enabled = false``, ``controller = 4`` PMRAC) with the given plant FMU, coupled by
    equal names (:mod:`quadsim.runner`, Gauss-Seidel, controller first), and stops by the
-   criteria of the native test (``src/calibration.rs``), checked after every communication
+   criteria of the native test (``crates/quad_models/src/calibration.rs``), checked after every communication
    step: the estimate reached 99.9 % of its projection bound ``theta_max / (m g +
    theta_max)``; or, once the vehicle has reached ``z_traj`` (within 0.1 m), it sank more
    than 0.5 m below it; or the plant's ``battery.soe`` reached 0 (when the plant has that
@@ -55,7 +55,7 @@ import numpy as np
 from .fmus import ROOT, fmu_path
 from .runner import CoSimulation
 
-#: The controller setup of the endurance test (as in src/calibration.rs).
+#: The controller setup of the endurance test (as in crates/quad_models/src/calibration.rs).
 HOVER_SETUP = {"trajectory": 3, "mission_enabled": False, "controller": 4}
 
 

@@ -3,10 +3,26 @@
 from __future__ import annotations
 
 import os
+import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-NAMES = ("QuadPlant", "QuadController", "RintBattery")
+
+
+def workspace_fmus(manifest: Path = ROOT / "Cargo.toml") -> tuple[str, ...]:
+    """The modelIdentifiers of the workspace's FMUs, in order: the one list,
+    ``[[workspace.metadata.fmu]]`` of the top-level Cargo.toml (fmu_build reads it too)."""
+    try:
+        with open(manifest, "rb") as f:
+            entries = tomllib.load(f)["workspace"]["metadata"]["fmu"]
+    except (OSError, tomllib.TOMLDecodeError, KeyError) as e:
+        raise RuntimeError(
+            f"{manifest}: cannot read the FMU list [[workspace.metadata.fmu]]: {e!r}"
+        ) from e
+    return tuple(e["model_identifier"] for e in entries)
+
+
+NAMES = workspace_fmus()
 
 
 def fmu_dir() -> Path:
@@ -15,7 +31,10 @@ def fmu_dir() -> Path:
 
 
 def fmu_path(name: str) -> Path:
-    """Path of ``<name>.fmu``; a clear error if it has not been built."""
+    """Path of ``<name>.fmu``; a clear error if it is not one of the workspace's FMUs or
+    has not been built."""
+    if name not in NAMES:
+        raise ValueError(f"no FMU named {name!r}: the workspace's FMUs are {', '.join(NAMES)}")
     p = fmu_dir() / f"{name}.fmu"
     if not p.is_file():
         raise FileNotFoundError(

@@ -484,7 +484,7 @@ pub fn fly(setup: &Setup) -> Run {
 }
 
 /// The edges of the automaton, written down from the module documentation of
-/// `src/mission/automaton.rs` (ALLOWED_EDGES plus the take-off after a recharge): the
+/// `crates/quad_mission/src/automaton.rs` (ALLOWED_EDGES plus the take-off after a recharge): the
 /// mission macro-mode {-1, 0, 1} goes to any of the landing modes {2, 3, 4}; -1 -> 0, -1 -> 1,
 /// 0 -> 1, 1 -> 0 inside it; 2 -> 3, 2 -> 4, 3 -> 2, 3 -> 4, 3 -> 3 (change of j) in the
 /// landing macro-mode; 2 and 3 back to 0 or 1 (resume); 4 -> -1 (take-off after a recharge).

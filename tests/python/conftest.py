@@ -20,9 +20,9 @@ from fmpy.fmi2 import (
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "python"))
 
-from quadsim.fmus import fmu_path  # noqa: E402
+from quadsim.fmus import NAMES, fmu_path  # noqa: E402
 
-FMUS = ("QuadPlant", "QuadController", "RintBattery")
+FMUS = NAMES  # the workspace's FMU list (Cargo.toml)
 
 #: Every logger callback handed to fmpy's logging proxy, kept for the life of the process.
 #: The proxy (fmpy.logging.addLoggerProxy) keeps the last Python logger it was given in one

@@ -1,7 +1,7 @@
 """An independent numpy/scipy re-implementation of the QuadPlant continuous dynamics.
 
 Written from docs/equations.md ("QuadPlant", "Conventions", corrections 1-5) and the module docs
-of `src/plant/mod.rs`, not from the Rust sources. It covers the airborne vehicle with
+of `crates/quad_physics/src/plant/mod.rs`, not from the Rust sources. It covers the airborne vehicle with
 `rate_time_constant = 0` (omega = omega_cmd), the internal Rint battery with a deterministic
 R0 (`r0_sigma = r0_drift = 0`, so R0 = r0_init), the soe_spline thrust model and the
 momentum-theory power model. No ground contact, no charger (the scenarios stay airborne).

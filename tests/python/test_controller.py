@@ -40,7 +40,7 @@ H = 0.002
 ORDER = ["controller", "plant"]
 NAMES = {0: "pd", 1: "pid", 2: "mrac", 3: "cmrac", 4: "pmrac"}
 ADAPTIVE = (2, 3, 4)
-#: Diagonal of Q on the velocity rows (``AdaptiveParams::q_weight``, src/control/position.rs);
+#: Diagonal of Q on the velocity rows (``AdaptiveParams::q_weight``, crates/quad_control/src/position.rs);
 #: not an FMU parameter. PMRAC's P_pr = Q / (2 k_pr).
 Q_V = 1.0
 
@@ -104,7 +104,7 @@ def settle_time(t, err, band, t0, t1=math.inf):
 def pmrac_settle_prediction(step_n: float, band_n: float) -> float:
     """Time for the PMRAC estimate to settle within ``band_n`` (N) of a step ``step_n`` (N).
 
-    From the derivation in src/control/mod.rs: along the thrust, the velocity prediction
+    From the derivation in crates/quad_control/src/lib.rs: along the thrust, the velocity prediction
     error y and the estimation error dTheta obey dy/dt = -k_pr y - dTheta/m,
     d dTheta/dt = c y with c = gamma q_v / (2 k_pr m), so
     dTheta'' + k_pr dTheta' + (c/m) dTheta = 0, dTheta(0) = -step, dTheta'(0) = 0 (y = 0

@@ -1401,7 +1401,7 @@ print("status", s, "|".join(r.errors()))
 def test_lawnmower_with_a_tiny_spacing_is_refused(fmus, tmp_path):
     """A 1000 km square surveyed with lanes 1 nm apart: fmi2ExitInitializationMode returns
     fmi2Error naming lawn.spacing (run in a child process: before the lane count was bounded
-    in src/mission/trajectory.rs the allocation aborted the process)."""
+    in crates/quad_mission/src/trajectory.rs the allocation aborted the process)."""
     import subprocess
 
     p = subprocess.run([sys.executable, "-c", LAWNMOWER_CHILD,

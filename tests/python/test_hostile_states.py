@@ -1,6 +1,6 @@
 """Forged FMU states: serialized states whose checksum is right but whose fields are not.
 
-The checksum of a serialized state (FNV-1a 64, src/fmi2/fmu_state.rs) guards against
+The checksum of a serialized state (FNV-1a 64, crates/fmi2_export/src/fmu_state.rs) guards against
 damage, not against a forger: anyone can recompute it, as these tests do. So
 fmi2DeSerializeFMUstate (and fmi2SetFMUstate) check every field of the state as the call
 that set it checks it: the instance clock (finite, within [start, stop]), the stop time

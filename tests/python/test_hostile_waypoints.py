@@ -4,7 +4,7 @@ Waypoints at +-1e308 m overflow the path geometry into NaN. They are refused at
 fmi2ExitInitializationMode (coordinates must be finite and within +-1e6 m,
 docs/reliability.md), with fmi2Error and the reason in the FMU's log. Nothing is printed
 on the master's stderr, not even with RUST_BACKTRACE=1: any panic caught inside an FMU
-call goes to the FMU's logger only (the panic hook of src/fmi2/mod.rs).
+call goes to the FMU's logger only (the panic hook of crates/fmi2_export/src/lib.rs).
 """
 
 from __future__ import annotations

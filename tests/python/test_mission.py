@@ -44,7 +44,7 @@ TABLE1 = {"dT_M_max": 0.20, "delta_M": 0.05, "dT_crit": 0.35, "delta_crit": 0.03
           "r_t": 0.25, "h_a": 0.05, "R_m": 0.07, "R_t": 0.13, "eps_z": 0.1}
 
 #: The edges of the automaton, written down from the module documentation of
-#: src/mission/automaton.rs (ALLOWED_EDGES and TAKEOFF_EDGE): the mission macro-mode
+#: crates/quad_mission/src/automaton.rs (ALLOWED_EDGES and TAKEOFF_EDGE): the mission macro-mode
 #: {-1, 0, 1} goes to any landing mode {2, 3, 4}; -1 -> 0, -1 -> 1, 0 -> 1, 1 -> 0 inside it;
 #: 2 -> 3, 2 -> 4, 3 -> 2, 3 -> 4 and 3 -> 3 (a change of j while landing) in the landing
 #: macro-mode; 2 and 3 back to 0 or 1 (resume); 4 -> -1 (take-off after a recharge). Not
@@ -426,7 +426,7 @@ def _hover_trajectory_accepted() -> bool:
                    strict=True,
                    reason="modelDescription/QuadController.xml declares trajectory max=2, so "
                           "the FMU refuses trajectory = 3 (hover), which the endurance test "
-                          "needs (src/fmu/quad_controller.rs accepts 3)")
+                          "needs (crates/quad_models/src/fmu/quad_controller.rs accepts 3)")
 def test_python_calibration_matches_the_shipped_one(fmus, tmp_path):
     from quadsim import calibration as qcal
 

@@ -1,7 +1,7 @@
 """Independent check of the QuadPlant physics against `reference_plant.py`.
 
 The reference is a numpy/scipy re-implementation written from docs/equations.md and the module docs of
-`src/plant/mod.rs` (not from the Rust code), integrated by scipy's DOP853 at rtol 1e-10.
+`crates/quad_physics/src/plant/mod.rs` (not from the Rust code), integrated by scipy's DOP853 at rtol 1e-10.
 Everything runs airborne (init.pos.z = -2), with omega = omega_cmd (rate_time_constant 0)
 and, where the reference is involved, a deterministic R0 (r0_sigma = r0_drift = 0).
 """

@@ -17,8 +17,8 @@ from conftest import FMUS
 from quadsim.fmus import fmu_dir, fmu_path
 
 PLATFORMS = {"linux64": "so", "win64": "dll"}
-#: Each shipped binary, compressed in the archive (the library with its debug info: 2.5 MB).
-MAX_ZIPPED_BINARY = 1_000_000
+#: Each FMU, the whole archive (binaries for both platforms, documentation, resources).
+MAX_FMU = 1_000_000
 #: The oldest glibc the linux64 binary must load on.
 GLIBC_FLOOR = (2, 17)
 #: The libraries of glibc itself.
@@ -71,9 +71,8 @@ def binaries(tmp_path_factory) -> dict:
 @pytest.mark.parametrize("name", FMUS)
 @pytest.mark.parametrize("platform", PLATFORMS)
 def test_shipped_binary_is_lean_and_its_debug_info_is_kept(binaries, name, platform, tmp_path):
-    path, zipped = binaries[name, platform]
+    path, _ = binaries[name, platform]
     ext = PLATFORMS[platform]
-    assert zipped <= MAX_ZIPPED_BINARY, f"{path.name}: {zipped} bytes zipped"
     sections = _section_names(path, ext)
     assert ".text" in sections
     assert not {s for s in sections if s.startswith(".debug_")}, sections
@@ -87,6 +86,29 @@ def test_shipped_binary_is_lean_and_its_debug_info_is_kept(binaries, name, platf
     debug = fmu_dir() / "debug" / debug_name
     assert debug.is_file(), f"{debug} is missing"
     assert ".debug_info" in _section_names(debug, ext)
+
+
+@pytest.mark.parametrize("name", FMUS)
+def test_each_fmu_is_at_most_1_mb(name):
+    size = fmu_path(name).stat().st_size
+    assert size <= MAX_FMU, f"{name}.fmu is {size} bytes"
+
+
+def _guid(name: str) -> bytes:
+    with zipfile.ZipFile(fmu_path(name)) as z:
+        xml = z.read("modelDescription.xml").decode()
+    return re.search(r'guid="([^"]+)"', xml).group(1).encode()
+
+
+@pytest.mark.parametrize("name", FMUS)
+@pytest.mark.parametrize("platform", PLATFORMS)
+def test_each_binary_holds_its_own_model_only(binaries, name, platform):
+    """One library per FMU: the binary knows its own description's GUID (fmi2Instantiate
+    checks it) and no other FMU's, so no other model was linked into it."""
+    data = binaries[name, platform][0].read_bytes()
+    assert _guid(name) in data, f"{name}: its own GUID is not in the binary"
+    others = [o for o in FMUS if o != name and _guid(o) in data]
+    assert not others, f"{name}'s {platform} binary holds the model of {others}"
 
 
 @pytest.mark.parametrize("name", FMUS)

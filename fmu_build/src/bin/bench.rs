@@ -28,13 +28,13 @@
 //! (`python -m quadsim.bench` writes the masters' section).
 
 use quadfmu::fmi2::types::{
-    CallbackFunctions, CallbackLogger, Fmi2Component, Fmi2ComponentEnvironment, Fmi2FmuState,
-    Fmi2StatusRaw, FMI2_CO_SIMULATION, FMI2_FALSE, FMI2_TRUE,
+    CallbackFunctions, CallbackLogger, Fmi2Boolean, Fmi2Component, Fmi2ComponentEnvironment,
+    Fmi2FmuState, Fmi2StatusRaw, Fmi2String, FMI2_CO_SIMULATION, FMI2_FALSE, FMI2_TRUE,
 };
 use quadfmu::fmi2::{
     fmi2DoStep, fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2FreeFMUstate,
-    fmi2FreeInstance, fmi2GetBoolean, fmi2GetFMUstate, fmi2GetReal, fmi2Instantiate,
-    fmi2SerializedFMUstateSize, fmi2SetBoolean, fmi2SetFMUstate, fmi2SetReal, fmi2SetupExperiment,
+    fmi2FreeInstance, fmi2GetBoolean, fmi2GetFMUstate, fmi2GetReal, fmi2SerializedFMUstateSize,
+    fmi2SetBoolean, fmi2SetFMUstate, fmi2SetReal, fmi2SetupExperiment,
 };
 use quadfmu::model::{Causality, Model, VarType, VariableAccess, VariableInfo};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -81,6 +81,17 @@ const STATUS: [&str; 6] = ["OK", "Warning", "Discard", "Error", "Fatal", "Pendin
 // The FMUs and one instance through the C ABI
 // ---------------------------------------------------------------------------------------
 
+/// The signature of `fmi2Instantiate`.
+type Instantiate = unsafe fn(
+    Fmi2String,
+    std::ffi::c_int,
+    Fmi2String,
+    Fmi2String,
+    *const CallbackFunctions,
+    Fmi2Boolean,
+    Fmi2Boolean,
+) -> Fmi2Component;
+
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 enum Which {
     Plant,
@@ -108,6 +119,17 @@ impl Which {
             Which::Plant => quadfmu::fmu::quad_plant::QuadPlant::GUID,
             Which::Controller => quadfmu::fmu::quad_controller::QuadController::GUID,
             Which::Battery => quadfmu::fmu::rint_battery::RintBattery::GUID,
+        }
+    }
+
+    /// The model's `fmi2Instantiate` (what its FMU crate exports).
+    fn instantiate(self) -> Instantiate {
+        match self {
+            Which::Plant => quadfmu::fmi2::instantiate::<quadfmu::fmu::quad_plant::QuadPlant>,
+            Which::Controller => {
+                quadfmu::fmi2::instantiate::<quadfmu::fmu::quad_controller::QuadController>
+            }
+            Which::Battery => quadfmu::fmi2::instantiate::<quadfmu::fmu::rint_battery::RintBattery>,
         }
     }
 
@@ -196,7 +218,7 @@ impl Inst {
         let uri = CString::new(format!("file://{}", resources.display())).expect("no NUL");
         // SAFETY: valid NUL-terminated strings and callbacks that outlive the instance.
         let c = unsafe {
-            fmi2Instantiate(
+            (which.instantiate())(
                 cname.as_ptr(),
                 FMI2_CO_SIMULATION,
                 guid.as_ptr(),
