@@ -1176,7 +1176,7 @@ mod tests {
             let out = std::process::Command::new(std::env::current_exe().unwrap())
                 .args([
                     "--exact",
-                    "fmi2::tests::panics::the_panic_hook_keeps_fmu_panics_off_stderr_and_lets_the_hosts_through",
+                    "tests::panics::the_panic_hook_keeps_fmu_panics_off_stderr_and_lets_the_hosts_through",
                     "--nocapture",
                     "--test-threads=1",
                 ])

@@ -71,7 +71,6 @@ impl std::error::Error for UnknownCode {}
 #[macro_export]
 macro_rules! code_table {
     (
-        $(#[doc = $edoc:literal])*
         $(#[$meta:meta])*
         $vis:vis enum $name:ident ($variable:literal) {
             $(
@@ -80,7 +79,6 @@ macro_rules! code_table {
             )+
         }
     ) => {
-        $(#[doc = $edoc])*
         $(#[$meta])*
         $vis enum $name {
             $( $(#[doc = $doc])+ $variant, )+
