@@ -65,6 +65,18 @@ def fmus() -> dict:
     return {n: fmu_path(n) for n in FMUS}
 
 
+@pytest.fixture(scope="module")
+def libs(fmus, tmp_path_factory):
+    """Each FMU extracted, its own copy of the library loaded (tests/harness/fmi2raw.py),
+    once per test module: name -> (Fmu, Library)."""
+    harness = str(ROOT / "tests" / "harness")
+    if harness not in sys.path:
+        sys.path.insert(0, harness)
+    import fmi2raw
+
+    return fmi2raw.load_all({n: fmus[n] for n in FMUS}, tmp_path_factory.mktemp, "hostile")
+
+
 class Instance:
     """An FMU2Slave with a logger that keeps every message, and variables by name."""
 
