@@ -579,13 +579,13 @@ fn thrust_loss_policy_against_voltage_policy() {
     );
 }
 
-/// Regression (found by this suite, fixed in `src/mission/automaton.rs`): with the voltage
-/// policy the automaton's filtered voltage was not reset by a recharge, and take-off after
-/// a recharge needs no battery condition
-/// (`ready` is always true), so the first step of the take-off still sees the low voltage
-/// of the depleted pack, "returns" (return_count + 1) and disarms on the pad; the vehicle
-/// waits for a second 10 s charge. Seen at discharge factors >= 1.9 with the default R0
-/// noise (landing with a resting voltage below voltage_return).
+/// With the voltage policy a recharge resets the automaton's filtered voltage
+/// (`src/mission/automaton.rs`). Take-off after a recharge needs no battery condition
+/// (`ready` is always true), so a filter still holding the low voltage of the depleted pack
+/// would make the first step of the take-off "return" (return_count + 1) and disarm on the
+/// pad, and the vehicle would wait for a second 10 s charge. Discharge factor 2 with the
+/// default R0 noise lands with a resting voltage below voltage_return, the case this needs
+/// (from a factor of about 1.9).
 #[test]
 fn voltage_policy_takes_off_after_a_recharge() {
     let run = fly(&Setup::mission(1)
@@ -606,8 +606,8 @@ fn voltage_policy_takes_off_after_a_recharge() {
 }
 
 /// A discharge 8 times faster than nominal (lawnmower): at dT_crit the loss is already
-/// collapsing faster than the vehicle can land from there (from dT_crit the vehicle touched
-/// down at about 1.9 m/s, with 16 N x 0.4 for 0.8 kg). The thrust-reserve check of the
+/// collapsing faster than the vehicle can land from there (landing from dT_crit it would
+/// touch down at about 1.9 m/s, with 16 N x 0.4 for 0.8 kg). The thrust-reserve check of the
 /// automaton (`src/mission/reserve.rs`) lands it in place while the thrust still lasts.
 #[test]
 fn emergency_landing_at_a_much_faster_discharge_does_not_crash() {

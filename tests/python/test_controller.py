@@ -18,10 +18,9 @@ robustness grid).
 
 The hover is the controller's ``trajectory = 3`` (hold the point above the pad at z_traj,
 the endurance test); the sudden drop is the plant's tunable ``thrust.extra_loss`` set
-mid-run (lambda -> (1 - e) lambda). An earlier version of this file flew the hover as a
-1 mm circle and the drop as an equivalent force, because the description refused code 3
-and the plant ignored the tunable after initialization; both are fixed, and the two tests
-that pinned them now guard them.
+mid-run (lambda -> (1 - e) lambda). The first two tests check both through fmpy: the
+description accepts trajectory code 3 and the controller then holds the point above the
+pad, and the plant applies the tunable at the next step.
 """
 
 from __future__ import annotations
@@ -142,7 +141,7 @@ def fmt(x, scale=1.0, digits=2):
 
 
 # --------------------------------------------------------------------------------------
-# Hover-substitute and test-hook bugs
+# The hover trajectory and the thrust-loss hook, through fmpy
 # --------------------------------------------------------------------------------------
 
 
@@ -432,7 +431,7 @@ def transients():
 
 def test_hover_reference_holds_the_point(transients):
     """The hover reference (:data:`HOVER`) is the point above the pad at z_traj for the
-    whole flight (within 1.5 mm, the bound of the earlier circle substitute)."""
+    whole flight: horizontally within 1.5 mm of the pad, exactly at z_traj."""
     tr = transients(4)
     for r in (tr.a, tr.b):
         s = slice(1, None) if r is tr.a else slice(None)

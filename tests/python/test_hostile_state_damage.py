@@ -219,10 +219,10 @@ def test_resealed_payload_mutations_never_break_the_process(libs, name):
 
 def test_a_restored_state_with_invalid_parameters_is_refused(libs):
     """A state whose checksum is right but whose thrust_max is negative (both copies, the
-    variable and the plant's parameter). It used to pass the restore checks and make the
-    next step panic inside the plant (f64::clamp with min > max; the panic was caught and
-    reported as fmi2Error). The restore now validates the plant's parameters: the state is
-    refused with fmi2Error naming thrust_max, and a fresh instance is unaffected."""
+    variable and the plant's parameter). The restore validates the plant's parameters, so
+    the state is refused with fmi2Error naming thrust_max (restored, it would make the next
+    step clamp with min > max inside the plant), and the instance, reset, initializes and
+    steps."""
     fmu = libs["QuadPlant"][0]
     blob = a_state_blob(libs, "QuadPlant")
     good = struct.pack("<d", float(fmu.var("thrust_max").start))

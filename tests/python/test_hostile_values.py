@@ -195,8 +195,9 @@ print("status", s, "|".join(r.errors()))
 
 def test_lawnmower_with_a_tiny_spacing_is_refused(fmus, tmp_path):
     """A 1000 km square surveyed with lanes 1 nm apart: fmi2ExitInitializationMode returns
-    fmi2Error naming lawn.spacing (run in a child process: before the lane count was bounded
-    in src/mission/trajectory.rs the allocation aborted the process)."""
+    fmi2Error naming lawn.spacing. The lane count is bounded in src/mission/trajectory.rs;
+    the call runs in a child process so that an unbounded allocation, which aborts the
+    process, fails this test instead of ending the test run."""
     import subprocess
 
     p = subprocess.run([sys.executable, "-c", LAWNMOWER_CHILD,

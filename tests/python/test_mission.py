@@ -30,7 +30,6 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 from fmpy import read_model_description
-from fmpy.fmi1 import FMICallException
 
 from quadsim.fmus import fmu_path
 from quadsim.runner import CoSimulation
@@ -416,17 +415,6 @@ def test_faster_discharge_still_lands_on_the_pad(fmus, factor):
 
 # -- the endurance-test calibration through fmpy --------------------------------------------
 
-def _hover_trajectory_accepted() -> bool:
-    md = read_model_description(str(fmu_path("QuadController")))
-    v = next(v for v in md.modelVariables if v.name == "trajectory")
-    return v.max is None or int(v.max) >= 3
-
-
-@pytest.mark.xfail(condition=not _hover_trajectory_accepted(), raises=FMICallException,
-                   strict=True,
-                   reason="modelDescription/QuadController.xml declares trajectory max=2, so "
-                          "the FMU refuses trajectory = 3 (hover), which the endurance test "
-                          "needs (src/fmu/quad_controller.rs accepts 3)")
 def test_python_calibration_matches_the_shipped_one(fmus, tmp_path):
     from quadsim import calibration as qcal
 
