@@ -34,9 +34,9 @@
 //!   `DefaultExperiment` (without it, `from_ssp_file` needs an explicit step). fmpy takes the
 //!   step as an argument of `simulate_ssp`. The annotation also sets `numWorkerThreads="0"`:
 //!   libcosim then steps the FMUs one after the other in the calling thread. Its worker
-//!   threads wait by spinning, and a step of these FMUs takes microseconds, so the default
-//!   pool made a 2 ms step cost 60 to 80 us instead of about 10 us, and burnt a core per
-//!   worker thread even between steps.
+//!   threads wait by spinning, and a step of these FMUs takes microseconds: with the
+//!   default pool a 2 ms step costs 60 to 80 us instead of about 10 us, and every worker
+//!   thread burns a core even between steps.
 //! - **Connectors.** Only connected inputs get a connector: fmpy writes every input connector
 //!   into its FMU before every step (0.0 when unconnected) and pairs an unconnected input
 //!   with a stale connection. Outputs that are not connected but worth recording (mode,
