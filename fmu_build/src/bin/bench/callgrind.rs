@@ -7,7 +7,9 @@ use crate::resources::Resources;
 use std::path::Path;
 use std::process::Command;
 
+/// One FMU's instruction counts inside fmi2DoStep.
 pub struct Instructions {
+    /// Instructions per step (the profile's total over the steps replayed).
     pub per_step: f64,
     /// Functions under fmi2DoStep by inclusive cost, per step.
     pub top: Vec<(f64, String)>,
@@ -82,13 +84,17 @@ fn annotate(out: &Path, inclusive: bool, steps: usize) -> Vec<(f64, String)> {
     list
 }
 
-/// The child under callgrind: replays a recording once.
+/// The child under callgrind (`bench --callgrind-child FMU RESOURCES INPUTS`): replays a
+/// recording once.
 pub fn callgrind_child(which: Which, res_dir: &Path, rec_file: &Path) -> Result<(), String> {
     let rec = Recording::read(rec_file)?;
     let inst = Inst::new(which, res_dir, "callgrind")?;
     replay(&inst, &rec, true)
 }
 
+/// Writes `rec` under `work`, replays it in a child of this binary under callgrind, and
+/// reads the counts: the total and the top functions (empty if callgrind_annotate is
+/// missing).
 pub fn callgrind(
     which: Which,
     res: &Resources,

@@ -19,6 +19,7 @@ pub const H: f64 = 0.002;
 const STATUS: [&str; 6] = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"];
 
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
+/// One of the three FMUs of the library.
 pub enum Which {
     Plant,
     Controller,
@@ -113,6 +114,7 @@ pub struct Inst {
     _callbacks: Box<CallbackFunctions>,
 }
 
+/// `Ok` for fmi2OK, else an error naming the FMU, the call and the status.
 pub fn check(which: Which, what: &str, s: Fmi2StatusRaw) -> Result<(), String> {
     if s == 0 {
         Ok(())

@@ -3,6 +3,7 @@
 use crate::resources::project_dir;
 use std::process::Command;
 
+/// The rows of the machine table: name, value.
 pub fn machine() -> Vec<(String, String)> {
     let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
     let cpu = cpuinfo

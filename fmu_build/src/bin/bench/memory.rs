@@ -17,12 +17,14 @@ fn rss_kib() -> f64 {
         .unwrap_or(f64::NAN)
 }
 
+/// One FMU's memory figures.
 pub struct Memory {
     pub heap_bytes: f64,
     pub per_instance_kib: f64,
     pub state_bytes: usize,
 }
 
+/// Creates `n` initialized instances of `which` and measures what they hold.
 pub fn memory(which: Which, res: &Resources, n: usize) -> Result<Memory, String> {
     // One instance first, so one-time costs (file caches, allocator arenas) are paid.
     let first = Inst::new(which, &res.dir(which), "m0")?;

@@ -48,7 +48,8 @@ impl Recording {
     }
 
     /// Writes the recording to a file for a child process (`--callgrind-child`): the three
-    /// counts (u64), the value references (u32), then the values, all little endian.
+    /// counts (u64), the value references (u32), then the values, all little endian
+    /// (`benches/ab_dostep.c` reads the same file).
     pub fn write(&self, path: &Path) -> Result<(), String> {
         let mut b = Vec::new();
         for n in [self.real_vr.len(), self.bool_vr.len(), self.steps] {
@@ -164,7 +165,8 @@ fn transfer(l: &Link, src: &Inst, dst: &Inst, rec: &mut Recording) -> Result<(),
     Ok(())
 }
 
-/// Runs the closed loop for `steps` steps and returns what each FMU received.
+/// Runs the closed loop for `steps` steps and returns what each FMU received, in the
+/// order of [`Which::ALL`] (plant, controller, battery).
 pub fn record(res: &Resources, steps: usize) -> Result<[Recording; 3], String> {
     let plant = Inst::new(Which::Plant, &res.dir(Which::Plant), "plant")?;
     let ctrl = Inst::new(Which::Controller, &res.dir(Which::Controller), "controller")?;

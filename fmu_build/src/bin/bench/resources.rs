@@ -4,6 +4,7 @@ use crate::fmi::Which;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
+/// The workspace root.
 pub fn project_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .parent()
@@ -11,6 +12,7 @@ pub fn project_dir() -> PathBuf {
         .to_path_buf()
 }
 
+/// Cargo's target directory (`$CARGO_TARGET_DIR`, else the workspace's `target`).
 pub fn target_dir() -> PathBuf {
     std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)

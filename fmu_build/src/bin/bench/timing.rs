@@ -15,14 +15,20 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
+/// One FMU's time per step (ns).
 pub struct Timing {
+    /// The median of (inputs + fmi2DoStep) minus the median of (inputs only).
     pub do_step_ns: f64,
+    /// The median of setting the inputs only.
     pub set_ns: f64,
+    /// The smallest and largest per-repeat difference.
     pub spread_ns: (f64, f64),
     pub repeats: usize,
     pub steps: usize,
 }
 
+/// Replays `rec` on a fresh instance of `which` `repeats` times with fmi2DoStep and as many
+/// without, each from the state saved after initialization (after one warm-up replay).
 pub fn time_fmu(
     which: Which,
     res: &Resources,
