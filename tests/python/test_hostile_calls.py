@@ -21,7 +21,6 @@ from hostile import (
     new, new_error, probe_state, valid_call)  # noqa: E402
 
 
-
 @pytest.mark.parametrize("state", STATES)
 @pytest.mark.parametrize("name", FMUS)
 def test_every_function_in_every_state(libs, name, state):

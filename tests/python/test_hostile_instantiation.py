@@ -18,7 +18,6 @@ from conftest import FMUS  # noqa: E402
 from hostile import H, INST, STEP, new, new_error  # noqa: E402
 
 
-
 @pytest.mark.parametrize("name", FMUS)
 def test_instantiate_refuses_bad_arguments_with_a_reason(libs, name):
     fmu, lib = libs[name]

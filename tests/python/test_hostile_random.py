@@ -9,6 +9,8 @@ import sys
 from ctypes import byref, c_char_p, c_double, c_int, c_size_t, c_void_p
 from pathlib import Path
 
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "harness"))
 import fmi2raw as F  # noqa: E402
@@ -18,11 +20,7 @@ from conftest import FMUS  # noqa: E402
 from hostile import (
     AFTER, ALL, ALLOWED, ERR, H, INF, INIT, INST, NAN, STEP, TERM, UNSUPPORTED, may_set, new,
     new_error, valid_call)  # noqa: E402
-from hypothesis import HealthCheck, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
-
 import scenarios  # noqa: E402
-
 
 
 SPECIAL = [0.0, -0.0, 1.0, -1.0, 0.5, 1e-300, 5e-324, 1e300, -1e300, NAN, INF, -INF]
@@ -30,7 +28,8 @@ KINDS = (F.DO_STEP_STATUS, F.PENDING_STATUS, F.LAST_SUCCESSFUL_TIME, F.TERMINATE
 #: Parameters left out of random setting. step_max only scales the work of a step (min
 #: 1e-7 s: up to 2e4 internal steps per 2 ms), which other tests cover. lawn.spacing: a
 #: random spacing over a random rectangle builds routes of up to 1e5 lanes, slow for a
-#: random test; test_lawnmower_with_a_tiny_spacing_is_refused covers the extreme.
+#: random test; test_hostile_values.py::test_lawnmower_with_a_tiny_spacing_is_refused covers
+#: the extreme.
 NOT_RANDOM = {"step_max", "lawn.spacing"}
 
 
@@ -50,7 +49,7 @@ PLAUSIBLE = {
 
 class Oracle:
     """What one instance must answer, from the standard and the choices documented at the
-    top of this file; updated from the actual status where the outcome depends on the
+    top of hostile.py; updated from the actual status where the outcome depends on the
     model (a parameter combination it refuses, a step it cannot compute)."""
 
     def __init__(self, name, raw):

@@ -7,12 +7,12 @@ a state one by one.)"""
 from __future__ import annotations
 
 import ctypes
+import math
 import random
 import struct
 import sys
 from ctypes import byref, c_size_t, c_void_p
 from pathlib import Path
-import math
 
 import pytest
 
@@ -21,7 +21,6 @@ from fmi2raw import ERROR, OK  # noqa: E402
 
 from conftest import FMUS  # noqa: E402
 from hostile import H, INST, STEP, a_state_blob, new, new_error, probe_state  # noqa: E402
-
 
 
 @pytest.mark.parametrize("name", FMUS)

@@ -19,7 +19,6 @@ from conftest import FMUS  # noqa: E402
 from hostile import H, INF, INST, NAN, STEP, TERM, new, new_error, probe_state  # noqa: E402
 
 
-
 @pytest.mark.parametrize("h", [0.0, -0.0, -H, NAN, INF, -INF])
 @pytest.mark.parametrize("name", FMUS)
 def test_invalid_step_sizes(libs, name, h):

@@ -18,7 +18,6 @@ from hostile import (
     H, INF, INIT, INST, NAN, STEP, TERM, first_input, may_set, new, new_error, probe_state)  # noqa: E402
 
 
-
 @pytest.mark.parametrize("name", FMUS)
 def test_unknown_and_wrong_type_value_references(libs, name):
     """A reference no variable has, or a variable of another type, for every getter and
