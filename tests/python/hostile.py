@@ -24,12 +24,14 @@ Documented choices of this FMU that the standard leaves open, and the tests hold
 
 Here: the state table (``ALLOWED``, ``UNSUPPORTED``, ``AFTER``, ``may_set``), instances
 brought into a state (``new``), the state probe, the error-message check, and a valid call
-of every function (``valid_call``). The ``libs`` fixture the tests call them with is in
+of every function (``valid_call``), and the envelope of a serialized state (``envelope``,
+``reseal``). The ``libs`` fixture the tests call them with is in
 conftest.py.
 """
 
 from __future__ import annotations
 
+import struct
 import sys
 from ctypes import byref, c_char_p, c_double, c_int, c_size_t
 from pathlib import Path
@@ -255,3 +257,30 @@ def expected_status(fname: str, state: str) -> int:
     if fname in ("fmi2GetStatus", "fmi2GetIntegerStatus", "fmi2GetStringStatus"):
         return DISCARD
     return OK
+
+
+# Serialized states. Envelope (little endian): magic "QFMUSTAT" | version u32 | identifier
+# (u16 length + bytes) | GUID (u16 length + bytes) | payload length u64 | payload | FNV-1a 64
+# of all before.
+
+def fnv1a(data: bytes) -> int:
+    h = 0xcbf29ce484222325
+    for b in data:
+        h = ((h ^ b) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def envelope(blob: bytes):
+    """(offset of the payload, payload length) in the documented layout."""
+    pos = 8 + 4
+    for _ in range(2):  # identifier, GUID
+        (n,) = struct.unpack_from("<H", blob, pos)
+        pos += 2 + n
+    (length,) = struct.unpack_from("<Q", blob, pos)
+    return pos + 8, length
+
+
+def reseal(body: bytes | bytearray) -> bytes:
+    """The state without its checksum, `body`, with its FNV-1a checksum appended."""
+    body = bytes(body)
+    return body + struct.pack("<Q", fnv1a(body))

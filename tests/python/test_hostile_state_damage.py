@@ -20,7 +20,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "harness"))
 from fmi2raw import ERROR, OK  # noqa: E402
 
 from conftest import FMUS  # noqa: E402
-from hostile import H, INST, STEP, a_state_blob, new, new_error, probe_state  # noqa: E402
+from hostile import (  # noqa: E402
+    H, INST, STEP, a_state_blob, envelope, new, new_error, probe_state, reseal)
 
 
 @pytest.mark.parametrize("name", FMUS)
@@ -84,27 +85,6 @@ def test_fmu_state_pointer_abuse(libs, name):
     assert foreign.value is not None  # not overwritten by the refused fmi2GetFMUstate
     assert o.call("fmi2SetFMUstate", foreign) == OK
     o.free_state(foreign)
-
-
-def fnv1a(data: bytes) -> int:
-    h = 0xcbf29ce484222325
-    for b in data:
-        h = ((h ^ b) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
-    return h
-
-
-def envelope(blob: bytes):
-    """(offset of the payload, payload length) in the documented layout."""
-    pos = 8 + 4
-    for _ in range(2):  # identifier, GUID
-        (n,) = struct.unpack_from("<H", blob, pos)
-        pos += 2 + n
-    (length,) = struct.unpack_from("<Q", blob, pos)
-    return pos + 8, length
-
-
-def reseal(body: bytes) -> bytes:
-    return body + struct.pack("<Q", fnv1a(body))
 
 
 DAMAGE_WORDS = ("truncated", "magic", "checksum", "format version", "belongs to", "GUID",

@@ -31,40 +31,15 @@ import fmi2raw as F  # noqa: E402
 from fmi2raw import ERROR, OK  # noqa: E402
 
 from conftest import FMUS  # noqa: E402
+from hostile import envelope, reseal  # noqa: E402
 
 H = 0.002
 NAN, INF = float("nan"), float("inf")
 INSTANTIATED, STEP_COMPLETE = 0, 2  # MachineState variant indices
 
 
-def fnv1a(data: bytes) -> int:
-    h = 0xCBF29CE484222325
-    for b in data:
-        h ^= b
-        h = (h * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
-    return h
-
-
-def payload_offset(blob: bytes) -> int:
-    pos = 8 + 4
-    for _ in range(2):  # identifier, GUID
-        (n,) = struct.unpack_from("<H", blob, pos)
-        pos += 2 + n
-    return pos + 8
-
-
-def reseal(body: bytes | bytearray) -> bytes:
-    body = bytes(body)
-    return body + struct.pack("<Q", fnv1a(body))
-
-
 def f64(x: float) -> bytes:
     return struct.pack("<d", x)
-
-
-@pytest.fixture(scope="module")
-def libs(fmus, tmp_path_factory):
-    return F.load_all({n: fmus[n] for n in FMUS}, tmp_path_factory.mktemp, "states")
 
 
 def instance(libs, name, label="forged") -> F.Raw:
@@ -104,7 +79,7 @@ def replace_nth(body: bytearray, old: float, new: float, which: int, count: int)
     """Replaces occurrence `which` (0-based) of the f64 `old` in the payload, which must
     hold it exactly `count` times (so the test knows which copy it forges)."""
     pat = f64(old)
-    start = payload_offset(bytes(body) + b"\0" * 8)
+    start = envelope(bytes(body) + b"\0" * 8)[0]
     hits = []
     i = body.find(pat, start)
     while i >= 0:
@@ -148,7 +123,7 @@ def test_the_unforged_state_resealed_is_accepted(libs, name):
 def test_a_clock_that_is_not_finite_or_outside_start_stop_is_refused(libs, name, clock):
     donor = stepped(libs, name, stop=10.0)
     body = body_of(blob_of(donor))
-    p = payload_offset(bytes(body) + b"\0" * 8)
+    p = envelope(bytes(body) + b"\0" * 8)[0]
     assert struct.unpack_from("<I", body, p)[0] == STEP_COMPLETE
     assert struct.unpack_from("<d", body, p + 4)[0] == H
     body[p + 4:p + 12] = f64(clock)
@@ -165,7 +140,7 @@ def test_a_clock_that_is_not_finite_or_outside_start_stop_is_refused(libs, name,
 def test_a_stop_time_that_is_not_finite_or_before_the_start_is_refused(libs, name, stop):
     donor = stepped(libs, name, stop=10.0)
     body = body_of(blob_of(donor))
-    p = payload_offset(bytes(body) + b"\0" * 8)
+    p = envelope(bytes(body) + b"\0" * 8)[0]
     assert body[p + 20] == 1 and struct.unpack_from("<d", body, p + 21)[0] == 10.0
     body[p + 21:p + 29] = f64(stop)
     refused(libs, name, reseal(body), "the stop time is")
@@ -175,7 +150,7 @@ def test_a_stop_time_that_is_not_finite_or_before_the_start_is_refused(libs, nam
 def test_step_complete_on_a_model_never_initialized_is_refused(libs, name):
     donor = instance(libs, name, "never-initialized")
     body = body_of(blob_of(donor))
-    p = payload_offset(bytes(body) + b"\0" * 8)
+    p = envelope(bytes(body) + b"\0" * 8)[0]
     assert struct.unpack_from("<I", body, p)[0] == INSTANTIATED
     body[p:p + 4] = struct.pack("<I", STEP_COMPLETE)
     refused(libs, name, reseal(body), "step complete but the model was never initialized")
@@ -216,7 +191,7 @@ def test_a_discharge_factor_of_zero_in_a_state_is_refused(libs):
     # factor is the last f64 before step_max (0.001), whose first occurrence is the
     # variable.
     pat = f64(0.001)
-    i = body.find(pat, payload_offset(bytes(body) + b"\0" * 8))
+    i = body.find(pat, envelope(bytes(body) + b"\0" * 8)[0])
     assert struct.unpack_from("<d", body, i - 8)[0] == float(
         fmu.var("battery.discharge_factor").start)
     body[i - 8:i] = f64(0.0)
