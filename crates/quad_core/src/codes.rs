@@ -84,6 +84,8 @@ macro_rules! code_table {
             $( $(#[doc = $doc])+ $variant, )+
         }
 
+        // Every table gets every conversion; one a table's users need not call is no defect.
+        #[allow(dead_code)]
         impl $name {
             /// The public name of the variable that carries the code.
             pub const VARIABLE: &'static str = $variable;
