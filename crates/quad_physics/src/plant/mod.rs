@@ -1,7 +1,7 @@
 //! QuadPlant physics: the quadrotor of the paper's eq. (1), its propulsion power
 //! (docs/equations.md, "Power"; the paper's ref. \[7\]), the Rint battery of eqs. (2)-(8), the battery-to-thrust coupling
 //! of section 2.3 / eq. (9), ground contact and the charging pad, integrated by fixed-step
-//! RK4. Plain safe Rust, no FMI here: the FMU model `the QuadPlant model (`quad_models::fmu::quad_plant`)` drives
+//! RK4. Plain safe Rust, no FMI here: the FMU model `quad_models::fmu::quad_plant` drives
 //! [`Plant`].
 //!
 //! This page states every equation, rule and default, so that an independent
