@@ -97,11 +97,11 @@ fn controller_description_start_values_are_the_control_and_mission_defaults() {
     assert_eq!(
         [v.r_m, v.r_t, v.h_a, v.R_m, v.R_t, v.eps_z, v.resume_radius],
         [
-            m.r_m,
-            m.r_t,
+            m.pad_entry_radius,
+            m.pad_exit_radius,
             m.h_a,
-            m.tracking_r_m,
-            m.tracking_r_t,
+            m.tracking_entry_radius,
+            m.tracking_exit_radius,
             m.eps_z,
             m.resume_radius
         ]

@@ -1,209 +1,43 @@
-//! The hybrid automaton of section 5.4: modes q in {-1, 0, 1, 2, 3, 4}, emergency flag j,
-//! generalized time t_gen (eq. 36).
+//! The hybrid automaton of section 5.4: modes q in {-1, 0, 1, 2, 3, 4}, the emergency
+//! flag j, generalized time t_gen (eq. 36).
 //!
-//! | q  | mode                | error eps (setpoint law 40-41)                 | v_r, a_r |
-//! |----|---------------------|-------------------------------------------------|----------|
-//! | -1 | take-off            | `[p_xy - o_xy, z - z_traj]` (53)                | 0        |
-//! | 0  | trajectory approach | `p - p_r(t_gen)` (54)                           | 0        |
-//! | 1  | trajectory tracking | `p - p_r(t_gen)`, eps_dot = `v - v_r` (38, 39)  | v_r, a_r |
-//! | 2  | landing approach    | `[Psi_perp, 0]` (48)                            | 0        |
-//! | 3  | landing             | `[Psi_perp, z]` (j = 0), `[0, 0, z]` (j = 1) (50) | 0      |
-//! | 4  | disarm (motors off) | as landing                                      | 0        |
+//! [`Automaton::update`] runs one step in this order: the recharge event and the return
+//! policy's observation of the measurements, the forced-landing latch, the battery
+//! predicates, at most one transition with its entry actions, the mode's setpoint target,
+//! and the advance of t_gen (only in q = 1, eq. 36). The pieces:
 //!
-//! `o_xy` is the take-off origin: the pad after a nominal landing (53, j = 0), the landing
-//! spot after an emergency landing (53, j = 1), and the initial position at the very first
-//! take-off. Outside tracking eps_dot is the time derivative of eps (v on the controlled
-//! axes, 0 on an axis whose error is identically 0); the paper writes eps_dot = v, which
-//! differs only on those axes. t_gen advances only in q = 1 (eq. 36).
-//!
-//! # Corrected guard logic
-//!
-//! Notation: theta = `thrust_loss_est`, dT_M the current threshold of eq. (44), d =
-//! |Psi_perp| (planar distance to the pad), h = -z (altitude), e = |p - p_r(t_gen)|.
-//!
-//! The battery predicates depend on the policy:
-//!
-//! | predicate  | thrust_loss (paper)        | voltage (PX4-like, filtered U_L) | mission disabled |
-//! |------------|----------------------------|----------------------------------|------------------|
-//! | `critical` | theta >= dT_crit           | U < voltage_critical             | never            |
-//! | `low`      | theta >= dT_M              | U < voltage_return               | never            |
-//! | `resume`   | theta <= dT_M - delta_M    | never (latched, as PX4)          | -                |
-//! | `cancel`   | theta <= dT_crit - delta_crit | never (latched)               | -                |
-//! | `ready`    | theta <= dT_M - delta_M    | always (fresh pack)              | -                |
-//!
-//! **Thrust exhausted.** With the mission enabled, whatever the policy, `critical` also
-//! holds (and `cancel` does not) once the vehicle has run out of thrust: the controller's
-//! command was limited by `thrust_max` while the vehicle was more than `eps_z` below its
-//! altitude setpoint ([`AutomatonInput::thrust_exhausted`]). The adaptive law is frozen
-//! while the command is limited, so the estimate can no longer rise to dT_M or dT_crit;
-//! flying home would need at least the thrust that already fails to hold the altitude, so
-//! the vehicle lands where it is (reason [`TransitionReason::ThrustExhausted`]). The flag
-//! is latched until a recharge or the next take-off. `eps_z` is the vertical tolerance of
-//! Table 1: a sink larger than the take-off tolerance means the altitude is not held.
-//!
-//! **Thrust reserve** (thrust-loss policy). `critical` also holds, latched in the same way,
-//! once the estimate rises so fast that the thrust would run out before a landing in place
-//! is complete ([`super::reserve`], reason [`TransitionReason::ReserveShort`]): a battery
-//! draining many times faster than the calibration assumed collapses within seconds of
-//! dT_crit, too late to land from there.
-//!
-//! `complete` is t_gen >= t_end, with t_end = `t_gen_end` (> 0) and/or the duration of an
-//! open waypoint route (never when the mission is disabled). At most one mode transition
-//! is taken per step, checked in the order written.
-//!
-//! **Mission macro-mode, q in {-1, 0, 1}** (domains C_-1 (52), C_0 (54), C_1 (43)):
-//! 1. `critical`: j := 1 and land in place: to 3 if h > h_a, else to 4
-//!    (Guards (q,3), (q,4), second branches).
-//! 2. `low` or `complete`: start a safe landing, j = 0, with the entry chosen by position
-//!    (Guards (q,2) = C_2, (q,3) = Guard(2,3), (q,4) = Guard(2,4)): to 3 if h > h_a and
-//!    d <= r_m; to 4 if h <= h_a and d <= r_t; to 2 otherwise. `return_count` += 1.
-//! 3. q = -1: to 1 if e <= R_m (Guard(-1,1) = Guard(0,1)); else to 0 if
-//!    |z - z_traj| <= eps_z (Guard(-1,0)).
-//! 4. q = 0: to 1 if e <= R_m (Guard(0,1)). Guard(0,-1) is empty.
-//! 5. q = 1: to 0 if e >= R_t (Guard(1,0)): t_gen freezes until the vehicle is back
-//!    within R_m (hysteresis R_m < R_t).
-//!
-//! **Safe-landing macro-mode, q in {2, 3}** (domains C_2 (45), C_3 (49)):
-//! 1. j = 0 and `critical`: j := 1; q = 2 goes to 3 (h > h_a) or 4; q = 3 stays in 3
-//!    (self-edge (3,3)) and now descends in place.
-//! 2. j = 1 and `cancel`: j := 0 (the hysteresis delta_crit of Guard(4,2)/(3,2), whose two
-//!    printed branches are identical: the j = 1 branch must read theta <= dT_crit -
-//!    delta_crit); from 3 to 2 if d >= r_t, else stay in 3 and finish on the pad.
-//! 3. j = 0, the return was for thrust loss (not for `complete`, not a voltage return), and
-//!    `resume`: back to the mission (Guards (2,1), (3,1), (2,0), (3,0), hysteresis delta_M):
-//!    to 1 if e <= resume_radius, else to 0. `resume_radius` defaults to (R_m + R_t)/2, the
-//!    "intermediate value" of the text (see [`MissionParams::resume_radius`]).
-//! 4. Position, q = 2 (j = 0 always in 2): to 3 if h > h_a and d <= r_m (Guard(2,3));
-//!    to 4 if h <= h_a and d <= r_t (Guard(2,4)).
-//! 5. Position, q = 3: j = 1: to 4 if h <= h_a. j = 0: to 2 if d >= r_t (Guard(3,2),
-//!    hysteresis r_m < r_t), else to 4 if h <= h_a (Guard(3,4)).
-//!
-//! **Disarm, q = 4** (domain C_4 (51)): motors off, adaptation frozen, p_d follows the
-//! vehicle. On entry: j = 1 and d > r_t (an emergency landing off the pad), the mission ends
-//! with status emergency; a return for `complete` ends it with status complete. Otherwise
-//! the vehicle waits for the pad: the rising edge of `charge_complete` requests an estimate
-//! reset, and take-off (4 -> -1) happens once `charge_complete` has risen since touchdown,
-//! is still true, and `ready` holds; j is cleared. With `charge_timeout` > 0, waiting longer
-//! without a charge ends the mission (status emergency).
-//!
-//! Departures from the printed guards, all deliberate:
-//! - The paper's edges (4,2), (4,3), (4,0), (4,1) exist because its simulation "hovers at
-//!   zero height" after disarming. With motors really off the vehicle cannot move, so
-//!   those edges would only chatter with ground-contact noise; q = 4 is left only by
-//!   take-off (4,-1) after a recharge (docs/equations.md, correction 12). Guard(4,4) = Guard(3,4) is the
-//!   trivial stay.
-//! - Guard(3,4) and Guard(4,3) printed j = 0 and j = 1 branches with the same condition;
-//!   the j = 1 branch is "h <= h_a" (land in place, no pad distance), consistent with C_3
-//!   and C_4 whose second branches ignore d.
-//! - Inside the landing macro-mode the domains require dT_M <= theta, but leaving it needs
-//!   theta <= dT_M - delta_M (Guards (2,1), (2,0)): the effective domain includes the
-//!   hysteresis band, otherwise the automaton would be blocked between the two.
-//! - "z >= h_a" is read as altitude h >= h_a (NED).
+//! - [`machine`]: the modes, the edges E, hysteresis bands, the time in the mode and the
+//!   transition log. The mechanism, no paper-specific decision.
+//! - [`guards`]: when a transition is taken (the corrected guard logic of section 5.4,
+//!   written out in its module documentation).
+//! - [`entry`]: what a transition and a recharge do (take-off point, disarm, the mission
+//!   status, the policy's resets).
+//! - [`target`]: the setpoint error each mode hands the setpoint generator (48, 50, 53,
+//!   54, 38-39).
+//! - [`crate::mission::policy`]: the return policies that judge the battery.
 //!
 //! Every transition is checked against [`ALLOWED_EDGES`] (debug assertion) and reported in
 //! [`AutomatonOutput::transitions`] with its reason.
 
+pub mod entry;
+pub mod guards;
+pub mod machine;
+pub mod target;
+
 use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::params::{MissionParams, ModeGains, ReturnPolicy};
-use super::reserve::{descent_time, ThrustReserve};
+use super::params::{MissionParams, ModeGains};
+use super::policy::{ActivePolicy, Observation};
 use super::trajectory::RefPoint;
+use guards::ForcedLanding;
+pub use machine::{
+    is_allowed_edge, Hysteresis, Mode, ModeMachine, Transition, TransitionReason, ALLOWED_EDGES,
+    TAKEOFF_EDGE,
+};
+pub use target::SetpointTarget;
 
 type V3 = Vector3<f64>;
-
-/// The modes q of the automaton.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum Mode {
-    /// q = -1.
-    TakeOff,
-    /// q = 0.
-    Approach,
-    /// q = 1.
-    Tracking,
-    /// q = 2.
-    LandingApproach,
-    /// q = 3.
-    Landing,
-    /// q = 4.
-    Disarm,
-}
-
-impl Mode {
-    /// The paper's number q.
-    pub fn code(self) -> i32 {
-        match self {
-            Mode::TakeOff => -1,
-            Mode::Approach => 0,
-            Mode::Tracking => 1,
-            Mode::LandingApproach => 2,
-            Mode::Landing => 3,
-            Mode::Disarm => 4,
-        }
-    }
-
-    /// From q.
-    pub fn from_code(q: i32) -> Option<Mode> {
-        Some(match q {
-            -1 => Mode::TakeOff,
-            0 => Mode::Approach,
-            1 => Mode::Tracking,
-            2 => Mode::LandingApproach,
-            3 => Mode::Landing,
-            4 => Mode::Disarm,
-            _ => return None,
-        })
-    }
-
-    /// q in {-1, 0, 1}.
-    pub fn is_mission(self) -> bool {
-        matches!(self, Mode::TakeOff | Mode::Approach | Mode::Tracking)
-    }
-
-    /// q in {2, 3, 4}.
-    pub fn is_safe_landing(self) -> bool {
-        !self.is_mission()
-    }
-}
-
-/// The edges E of the automaton (see the module documentation). (3,3) is the change of j
-/// while landing.
-pub const ALLOWED_EDGES: [(Mode, Mode); 22] = {
-    use Mode::*;
-    [
-        (TakeOff, Approach),
-        (TakeOff, Tracking),
-        (Approach, Tracking),
-        (Tracking, Approach),
-        (TakeOff, LandingApproach),
-        (TakeOff, Landing),
-        (TakeOff, Disarm),
-        (Approach, LandingApproach),
-        (Approach, Landing),
-        (Approach, Disarm),
-        (Tracking, LandingApproach),
-        (Tracking, Landing),
-        (Tracking, Disarm),
-        (LandingApproach, Landing),
-        (LandingApproach, Disarm),
-        (Landing, LandingApproach),
-        (Landing, Disarm),
-        (Landing, Landing),
-        (LandingApproach, Approach),
-        (LandingApproach, Tracking),
-        (Landing, Approach),
-        (Landing, Tracking),
-    ]
-};
-
-/// The take-off after a recharge, (4, -1), is also an edge; kept apart from the table
-/// above so that the table reads as the paper's E minus the zero-height-hover edges.
-pub const TAKEOFF_EDGE: (Mode, Mode) = (Mode::Disarm, Mode::TakeOff);
-
-/// Whether `(from, to)` is an edge of the automaton.
-pub fn is_allowed_edge(from: Mode, to: Mode) -> bool {
-    (from, to) == TAKEOFF_EDGE || ALLOWED_EDGES.contains(&(from, to))
-}
 
 /// Overall state of the mission (the `mission_status` output).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -240,58 +74,6 @@ pub enum ReturnReason {
     Critical,
 }
 
-/// Why a transition was taken.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum TransitionReason {
-    /// (-1, 0): |z - z_traj| <= eps_z.
-    TakeOffComplete,
-    /// (-1, 1), (0, 1): e <= R_m.
-    TrajectoryReached,
-    /// (1, 0): e >= R_t.
-    TrackingLost,
-    /// Mission -> landing: theta >= dT_M.
-    ThrustLossReturn,
-    /// Mission -> landing: voltage below `voltage_return`.
-    VoltageReturn,
-    /// Mission -> landing: t_gen reached t_end.
-    MissionComplete,
-    /// j := 1: critical loss or voltage, land in place.
-    Emergency,
-    /// j := 1: the thrust command is at `thrust_max` and the vehicle sinks below its
-    /// altitude setpoint: no thrust left to fly home, land in place.
-    ThrustExhausted,
-    /// j := 1: at the rate the estimate rises, the thrust would run out before a landing
-    /// in place is complete ([`super::reserve`]): land in place now.
-    ReserveShort,
-    /// j := 0: the estimate fell below dT_crit - delta_crit.
-    EmergencyCancelled,
-    /// Landing -> mission: theta <= dT_M - delta_M.
-    Resume,
-    /// (2, 3): within r_m of the pad.
-    OverPad,
-    /// (3, 2): beyond r_t of the pad.
-    LeftPad,
-    /// (2|3, 4): altitude <= h_a.
-    Touchdown,
-    /// (4, -1): recharged.
-    Recharged,
-}
-
-/// A transition taken during one update.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Transition {
-    /// Mode before.
-    pub from: Mode,
-    /// Mode after.
-    pub to: Mode,
-    /// Why.
-    pub reason: TransitionReason,
-    /// j after the transition.
-    pub emergency: bool,
-    /// t_gen at the transition.
-    pub t_gen: f64,
-}
-
 /// The vehicle's measurements for one step (the QuadController inputs the mission uses).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MissionInputs {
@@ -326,25 +108,12 @@ pub struct AutomatonInput {
     pub thrust_exhausted: bool,
 }
 
-/// What the setpoint generator must do in the current mode.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct SetpointTarget {
-    /// eps.
-    pub eps: V3,
-    /// d eps / dt.
-    pub eps_dot: V3,
-    /// Velocity feed-forward v_r (0 outside tracking).
-    pub v_r: V3,
-    /// Acceleration feed-forward a_r (0 outside tracking).
-    pub a_r: V3,
-}
-
 /// Outputs of one update.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AutomatonOutput {
     /// Mode after this step's transition.
     pub mode: Mode,
-    /// j.
+    /// The emergency flag j.
     pub emergency: bool,
     /// t_gen of the reference used this step (before it advances).
     pub t_gen: f64,
@@ -366,47 +135,39 @@ pub struct AutomatonOutput {
     pub transitions: Vec<Transition>,
 }
 
-/// Why the vehicle lands in place regardless of the estimate's thresholds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-enum ForcedLanding {
-    /// [`AutomatonInput::thrust_exhausted`].
-    ThrustExhausted,
-    /// The thrust reserve would run out before a landing in place ([`super::reserve`]).
-    ReserveShort,
-}
-
-/// The hybrid automaton. See the module documentation for the logic.
+/// The hybrid automaton. See the module documentation for the order of a step, and
+/// [`guards`] for the logic.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Automaton {
     params: MissionParams,
+    /// The effective end of the mission in generalized time, if any.
     t_end: Option<f64>,
-    mode: Mode,
-    j: bool,
+    /// The mode q, the time in it, the transitions taken.
+    machine: ModeMachine,
+    /// The emergency flag j of section 5.4 (land in place; eqs. 50, 53): set by a
+    /// critical battery or a forced landing, cleared by a cancel or the take-off.
+    emergency: bool,
+    /// t_gen (eq. 36): the reference's time, advancing only while tracking.
     t_gen: f64,
     status: MissionStatus,
     return_count: u32,
+    /// Why the current safe landing started (`None` in the mission macro-mode).
     return_reason: Option<ReturnReason>,
+    /// o_xy of eq. (53): the planar point take-off climbs above.
     takeoff_xy: Vector2<f64>,
+    /// `charge_complete` of the previous step (for its rising edge).
     charge_prev: bool,
+    /// `charge_complete` has risen since the last touchdown.
     charged: bool,
-    disarm_time: f64,
-    voltage_filtered: Option<f64>,
+    /// The last finite thrust-loss estimate.
     last_theta: f64,
     /// Why the vehicle must land in place whatever the estimate does next, latched until a
     /// recharge or the next take-off.
     forced_landing: Option<ForcedLanding>,
-    /// The rate of the estimate and the time to exhaustion (thrust-loss policy).
-    reserve: ThrustReserve,
+    /// The return policy and what it has learnt.
+    policy: ActivePolicy,
+    /// The first step has set the take-off point.
     initialized: bool,
-    switch_count: u64,
-}
-
-struct Battery {
-    critical: bool,
-    low: bool,
-    resume: bool,
-    cancel: bool,
-    ready: bool,
 }
 
 impl Automaton {
@@ -416,15 +177,15 @@ impl Automaton {
     pub fn new(params: MissionParams, route_duration: Option<f64>) -> Self {
         let user_end = (params.t_gen_end > 0.0).then_some(params.t_gen_end);
         let t_end = match (user_end, route_duration) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
+            (Some(user), Some(route)) => Some(user.min(route)),
+            (user, route) => user.or(route),
         };
-        let reserve = ThrustReserve::new(params.loss_limit);
+        let policy = ActivePolicy::new(&params);
         Automaton {
             params,
             t_end,
-            mode: Mode::TakeOff,
-            j: false,
+            machine: ModeMachine::new(Mode::TakeOff),
+            emergency: false,
             t_gen: 0.0,
             status: MissionStatus::Running,
             return_count: 0,
@@ -432,24 +193,21 @@ impl Automaton {
             takeoff_xy: Vector2::zeros(),
             charge_prev: false,
             charged: false,
-            disarm_time: 0.0,
-            voltage_filtered: None,
             last_theta: 0.0,
             forced_landing: None,
-            reserve,
+            policy,
             initialized: false,
-            switch_count: 0,
         }
     }
 
     /// Current mode.
     pub fn mode(&self) -> Mode {
-        self.mode
+        self.machine.mode()
     }
 
-    /// j.
+    /// The emergency flag j.
     pub fn emergency(&self) -> bool {
-        self.j
+        self.emergency
     }
 
     /// The generalized time at which the next update's reference must be sampled.
@@ -469,7 +227,7 @@ impl Automaton {
 
     /// All transitions taken since the start.
     pub fn switch_count(&self) -> u64 {
-        self.switch_count
+        self.machine.switch_count()
     }
 
     /// The parameters.
@@ -484,195 +242,15 @@ impl Automaton {
 
     /// The filtered voltage used by the voltage policy, if a measurement arrived.
     pub fn voltage_filtered(&self) -> Option<f64> {
-        self.voltage_filtered
-    }
-
-    fn battery(&self, theta: f64, dt_m: f64) -> Battery {
-        let p = &self.params;
-        if !p.mission_enabled {
-            return Battery {
-                critical: false,
-                low: false,
-                resume: false,
-                cancel: false,
-                ready: true,
-            };
-        }
-        let mut bat = match p.return_policy {
-            ReturnPolicy::ThrustLoss => Battery {
-                critical: theta >= p.dt_crit,
-                low: theta >= dt_m,
-                resume: theta <= dt_m - p.delta_m,
-                cancel: theta <= p.dt_crit - p.delta_crit,
-                ready: theta <= dt_m - p.delta_m,
-            },
-            ReturnPolicy::Voltage => {
-                let (critical, low) = match self.voltage_filtered {
-                    Some(u) => (u < p.voltage_critical, u < p.voltage_return),
-                    None => (false, false),
-                };
-                Battery {
-                    critical,
-                    low,
-                    resume: false,
-                    cancel: false,
-                    ready: true,
-                }
-            }
-        };
-        if self.forced_landing.is_some() {
-            bat.critical = true;
-            bat.cancel = false;
-        }
-        bat
-    }
-
-    /// The thrust-loss policy's reserve check: at the estimate's current rate the thrust
-    /// runs out before a landing in place from altitude `alt` would be complete (with the
-    /// safety factor K of eq. (44)).
-    fn reserve_short(&self, theta: f64, alt: f64) -> bool {
-        let p = &self.params;
-        if !p.mission_enabled || p.return_policy != ReturnPolicy::ThrustLoss {
-            return false;
-        }
-        let g = p.gains.landing;
-        let t_down = descent_time(alt, p.h_a, g.k_eps.z, g.v_m);
-        self.reserve.time_to_exhaustion(theta) * p.k_safety < t_down
-    }
-
-    /// Why the emergency landing starts: the thrust ran out or will, or the battery is
-    /// critical.
-    fn emergency_reason(&self) -> TransitionReason {
-        match self.forced_landing {
-            Some(ForcedLanding::ThrustExhausted) => TransitionReason::ThrustExhausted,
-            Some(ForcedLanding::ReserveShort) => TransitionReason::ReserveShort,
-            None => TransitionReason::Emergency,
-        }
-    }
-
-    fn complete(&self) -> bool {
-        self.params.mission_enabled && self.t_end.is_some_and(|te| self.t_gen >= te)
-    }
-
-    /// Entry into the safe-landing macro-mode with j = 0, by position.
-    fn landing_entry(&self, d: f64, alt: f64) -> Mode {
-        let p = &self.params;
-        if alt > p.h_a {
-            if d <= p.r_m {
-                Mode::Landing
-            } else {
-                Mode::LandingApproach
-            }
-        } else if d <= p.r_t {
-            Mode::Disarm
-        } else {
-            Mode::LandingApproach
-        }
-    }
-
-    /// The guard evaluation: `Some((to, j_after, reason))` or None to stay.
-    fn guard(
-        &self,
-        inp: &AutomatonInput,
-        bat: &Battery,
-        charge_complete: bool,
-    ) -> Option<(Mode, bool, TransitionReason)> {
-        use Mode::*;
-        use TransitionReason as R;
-        let p = &self.params;
-        let alt = -inp.measured.p.z;
-        let d = self.params.psi_perp(&inp.measured.p).norm();
-        let e = (inp.measured.p - inp.reference.p).norm();
-        match self.mode {
-            TakeOff | Approach | Tracking => {
-                if bat.critical {
-                    let to = if alt > p.h_a { Landing } else { Disarm };
-                    return Some((to, true, self.emergency_reason()));
-                }
-                let complete = self.complete();
-                if bat.low || complete {
-                    let reason = if complete {
-                        R::MissionComplete
-                    } else if p.return_policy == ReturnPolicy::Voltage {
-                        R::VoltageReturn
-                    } else {
-                        R::ThrustLossReturn
-                    };
-                    return Some((self.landing_entry(d, alt), false, reason));
-                }
-                match self.mode {
-                    TakeOff => {
-                        if e <= p.tracking_r_m {
-                            Some((Tracking, false, R::TrajectoryReached))
-                        } else if (inp.measured.p.z - p.z_traj).abs() <= p.eps_z {
-                            Some((Approach, false, R::TakeOffComplete))
-                        } else {
-                            None
-                        }
-                    }
-                    Approach => {
-                        (e <= p.tracking_r_m).then_some((Tracking, false, R::TrajectoryReached))
-                    }
-                    _ => (e >= p.tracking_r_t).then_some((Approach, false, R::TrackingLost)),
-                }
-            }
-            LandingApproach | Landing => {
-                if !self.j && bat.critical {
-                    let to = if alt > p.h_a { Landing } else { Disarm };
-                    return Some((to, true, self.emergency_reason()));
-                }
-                if self.j && bat.cancel {
-                    let to = if d >= p.r_t { LandingApproach } else { Landing };
-                    return Some((to, false, R::EmergencyCancelled));
-                }
-                if !self.j
-                    && bat.resume
-                    && self.return_reason == Some(ReturnReason::ThrustLoss)
-                    && !self.complete()
-                {
-                    let to = if e <= p.resume_radius {
-                        Tracking
-                    } else {
-                        Approach
-                    };
-                    return Some((to, false, R::Resume));
-                }
-                if self.mode == LandingApproach {
-                    if alt > p.h_a && d <= p.r_m {
-                        Some((Landing, false, R::OverPad))
-                    } else if alt <= p.h_a && d <= p.r_t {
-                        Some((Disarm, false, R::Touchdown))
-                    } else {
-                        None
-                    }
-                } else if self.j {
-                    (alt <= p.h_a).then_some((Disarm, true, R::Touchdown))
-                } else if d >= p.r_t {
-                    Some((LandingApproach, false, R::LeftPad))
-                } else {
-                    (alt <= p.h_a).then_some((Disarm, false, R::Touchdown))
-                }
-            }
-            Disarm => {
-                if self.status != MissionStatus::Running {
-                    return None;
-                }
-                (self.charged && charge_complete && bat.ready).then_some((
-                    TakeOff,
-                    false,
-                    R::Recharged,
-                ))
-            }
-        }
+        self.policy.get().voltage_filtered()
     }
 
     /// One step of length `h` (s): evaluate the guards with `inp`, take at most one
     /// transition, and return the mode's outputs. t_gen advances by `h` afterwards when the
     /// (new) mode is tracking.
     pub fn update(&mut self, inp: &AutomatonInput, h: f64) -> AutomatonOutput {
-        let p = self.params.clone();
         if !self.initialized {
-            self.takeoff_xy = Vector2::new(inp.measured.p.x, inp.measured.p.y);
+            self.on_first_step(inp);
             self.initialized = true;
         }
         let theta = if inp.measured.thrust_loss_est.is_finite() {
@@ -684,191 +262,59 @@ impl Automaton {
         let dt_m = if inp.dt_m.is_finite() {
             inp.dt_m
         } else {
-            p.dt_m_max
+            self.params.dt_m_max
         };
-        let reset_estimate = inp.measured.charge_complete && !self.charge_prev;
-        if reset_estimate {
-            // A fresh pack: the filter must not carry the old pack's voltage into the
-            // take-off decision.
-            self.voltage_filtered = None;
-        }
-        if p.return_policy == ReturnPolicy::Voltage
-            && inp.measured.voltage.is_finite()
-            && inp.measured.voltage > 0.0
-        {
-            self.voltage_filtered = Some(match self.voltage_filtered {
-                None => inp.measured.voltage,
-                Some(u) if p.voltage_filter_tau > 0.0 => {
-                    u + h / (p.voltage_filter_tau + h) * (inp.measured.voltage - u)
-                }
-                Some(_) => inp.measured.voltage,
-            });
-        }
+        let recharged = inp.measured.charge_complete && !self.charge_prev;
         self.charge_prev = inp.measured.charge_complete;
-        if reset_estimate && self.mode == Mode::Disarm {
-            self.charged = true;
+        let armed = self.machine.mode() != Mode::Disarm;
+        if recharged {
+            self.on_recharge();
         }
-        if reset_estimate {
-            self.forced_landing = None;
-            self.reserve.reset();
-        } else if self.mode != Mode::Disarm {
-            self.reserve.update(theta, inp.measured.on_ground, h);
-            if self.forced_landing.is_none() && p.mission_enabled {
-                if inp.thrust_exhausted {
-                    self.forced_landing = Some(ForcedLanding::ThrustExhausted);
-                } else if self.reserve_short(theta, -inp.measured.p.z) {
-                    self.forced_landing = Some(ForcedLanding::ReserveShort);
-                }
-            }
+        let observation = Observation {
+            theta,
+            voltage: inp.measured.voltage,
+            on_ground: inp.measured.on_ground,
+            armed,
+            recharged,
+        };
+        self.policy.get_mut().observe(&self.params, &observation, h);
+        if !recharged && armed {
+            self.latch_forced_landing(inp, theta);
         }
-        let bat = self.battery(theta, dt_m);
+        let predicates = self.predicates(theta, dt_m);
 
         let mut transitions = Vec::new();
-        if let Some((to, j_after, reason)) = self.guard(inp, &bat, inp.measured.charge_complete) {
-            let from = self.mode;
-            debug_assert!(
-                is_allowed_edge(from, to),
-                "edge ({}, {}) is not in the automaton",
-                from.code(),
-                to.code()
-            );
-            self.enter(from, to, j_after, reason, inp);
-            transitions.push(Transition {
-                from,
-                to,
-                reason,
-                emergency: self.j,
-                t_gen: self.t_gen,
-            });
-            self.switch_count += 1;
+        if let Some(next) = self.guard(inp, &predicates) {
+            transitions.push(self.take(next, inp));
         }
-        if self.mode == Mode::Disarm {
-            self.disarm_time += h;
-            if self.status == MissionStatus::Running
-                && p.charge_timeout > 0.0
-                && !self.charged
-                && self.disarm_time > p.charge_timeout
-            {
-                self.status = MissionStatus::Emergency;
-            }
+        self.machine.advance(h);
+        if self.charge_timed_out() {
+            self.status = MissionStatus::Emergency;
         }
 
-        let target = self.target(inp);
+        let mode = self.machine.mode();
+        let target = target::mode_target(&self.params, mode, self.emergency, &self.takeoff_xy, inp);
         let t_gen_used = self.t_gen;
-        if self.mode == Mode::Tracking {
+        if mode == Mode::Tracking {
             self.t_gen += h;
             if let Some(te) = self.t_end {
-                if p.mission_enabled && self.t_gen > te {
+                if self.params.mission_enabled && self.t_gen > te {
                     self.t_gen = te;
                 }
             }
         }
         AutomatonOutput {
-            mode: self.mode,
-            emergency: self.j,
+            mode,
+            emergency: self.emergency,
             t_gen: t_gen_used,
-            armed: self.mode != Mode::Disarm,
+            armed: mode != Mode::Disarm,
             target,
-            gains: p.gains.get(self.mode),
-            freeze_adaptation: self.mode == Mode::Disarm || inp.measured.on_ground,
-            reset_estimate,
+            gains: self.params.gains.get(mode),
+            freeze_adaptation: mode == Mode::Disarm || inp.measured.on_ground,
+            reset_estimate: recharged,
             mission_status: self.status,
             return_count: self.return_count,
             transitions,
-        }
-    }
-
-    fn enter(
-        &mut self,
-        from: Mode,
-        to: Mode,
-        j_after: bool,
-        reason: TransitionReason,
-        inp: &AutomatonInput,
-    ) {
-        let was_emergency = self.j;
-        self.mode = to;
-        self.j = j_after;
-        if from.is_mission() && to.is_safe_landing() {
-            self.return_reason = Some(match reason {
-                TransitionReason::MissionComplete => ReturnReason::MissionComplete,
-                TransitionReason::VoltageReturn => ReturnReason::Voltage,
-                TransitionReason::Emergency
-                | TransitionReason::ThrustExhausted
-                | TransitionReason::ReserveShort => ReturnReason::Critical,
-                _ => ReturnReason::ThrustLoss,
-            });
-            if !j_after {
-                self.return_count += 1;
-            }
-        }
-        if to.is_mission() && from.is_safe_landing() {
-            self.return_reason = None;
-        }
-        if to == Mode::Disarm && from != Mode::Disarm {
-            self.disarm_time = 0.0;
-            self.charged = false;
-            let d = self.params.psi_perp(&inp.measured.p).norm();
-            if self.j && d > self.params.r_t {
-                self.status = MissionStatus::Emergency;
-            } else if self.return_reason == Some(ReturnReason::MissionComplete) {
-                self.status = MissionStatus::Complete;
-            }
-        }
-        if from == Mode::Disarm && to == Mode::TakeOff {
-            self.forced_landing = None;
-            self.reserve.reset();
-            self.takeoff_xy = if was_emergency {
-                Vector2::new(inp.measured.p.x, inp.measured.p.y)
-            } else {
-                self.params.pad()
-            };
-            self.charged = false;
-        }
-    }
-
-    fn target(&self, inp: &AutomatonInput) -> SetpointTarget {
-        let p = &self.params;
-        let z0 = V3::zeros();
-        let psi = p.psi_perp(&inp.measured.p);
-        let v = inp.measured.v;
-        let (eps, eps_dot, v_r, a_r) = match self.mode {
-            Mode::TakeOff => (
-                V3::new(
-                    inp.measured.p.x - self.takeoff_xy.x,
-                    inp.measured.p.y - self.takeoff_xy.y,
-                    inp.measured.p.z - p.z_traj,
-                ),
-                v,
-                z0,
-                z0,
-            ),
-            Mode::Approach => (inp.measured.p - inp.reference.p, v, z0, z0),
-            Mode::Tracking => (
-                inp.measured.p - inp.reference.p,
-                v - inp.reference.v,
-                inp.reference.v,
-                inp.reference.a,
-            ),
-            Mode::LandingApproach => (V3::new(psi.x, psi.y, 0.0), V3::new(v.x, v.y, 0.0), z0, z0),
-            Mode::Landing | Mode::Disarm => {
-                if self.j {
-                    (
-                        V3::new(0.0, 0.0, inp.measured.p.z),
-                        V3::new(0.0, 0.0, v.z),
-                        z0,
-                        z0,
-                    )
-                } else {
-                    (V3::new(psi.x, psi.y, inp.measured.p.z), v, z0, z0)
-                }
-            }
-        };
-        SetpointTarget {
-            eps,
-            eps_dot,
-            v_r,
-            a_r,
         }
     }
 }
@@ -891,23 +337,6 @@ mod tests {
             dt_m: 0.20,
             reference: RefPoint::at_rest(V3::new(2.0, 0.0, -1.5)),
             thrust_exhausted: false,
-        }
-    }
-
-    #[test]
-    fn edges_table_is_consistent() {
-        for &(a, b) in &ALLOWED_EDGES {
-            assert!(is_allowed_edge(a, b));
-        }
-        assert!(is_allowed_edge(Mode::Disarm, Mode::TakeOff));
-        assert!(
-            !is_allowed_edge(Mode::Approach, Mode::TakeOff),
-            "Guard(0,-1) is empty"
-        );
-        assert!(!is_allowed_edge(Mode::Disarm, Mode::Tracking));
-        assert!(!is_allowed_edge(Mode::Disarm, Mode::LandingApproach));
-        for q in -1..=4 {
-            assert_eq!(Mode::from_code(q).unwrap().code(), q);
         }
     }
 

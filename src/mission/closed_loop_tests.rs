@@ -253,12 +253,15 @@ fn check_cycles(sim: &Sim, params: &MissionParams) -> CycleReport {
     }
     for d in &report.resume_dist_ref {
         assert!(
-            *d <= params.tracking_r_m + 1e-12,
+            *d <= params.tracking_entry_radius + 1e-12,
             "resume {d} m from the interruption"
         );
     }
     for d in &report.touchdown_pad_dist {
-        assert!(*d <= params.r_m, "touchdown {d} m from the pad");
+        assert!(
+            *d <= params.pad_entry_radius,
+            "touchdown {d} m from the pad"
+        );
     }
     report
 }
@@ -382,7 +385,7 @@ fn fast_rise_gives_an_emergency_landing_in_place() {
     );
     assert!(drift < 0.2, "lands in place: drift {drift}");
     let d_pad = (touchdown.1.x.powi(2) + touchdown.1.y.powi(2)).sqrt();
-    assert!(d_pad > params.r_t);
+    assert!(d_pad > params.pad_exit_radius);
     assert_eq!(sim.mgr.automaton().status(), MissionStatus::Emergency);
     assert_eq!(sim.mode(), Mode::Disarm);
     // The mission has ended: it never takes off again.
@@ -437,7 +440,7 @@ fn t_gen_end_completes_the_mission_on_the_pad() {
     let last = sim.steps.last().unwrap();
     assert!(!last.out.automaton.armed);
     let d = (last.p.x.powi(2) + last.p.y.powi(2)).sqrt();
-    assert!(d <= params.r_m, "on the pad: {d}");
+    assert!(d <= params.pad_entry_radius, "on the pad: {d}");
     assert!(sim
         .transitions
         .iter()
@@ -580,7 +583,7 @@ fn gust_freezes_t_gen_until_back_on_the_trajectory() {
         .iter()
         .all(|s| s.out.automaton.t_gen == frozen));
     let s = &sim.steps[n + back];
-    assert!(s.out.tracking_error <= MissionParams::default().tracking_r_m);
+    assert!(s.out.tracking_error <= MissionParams::default().tracking_entry_radius);
     // 1 -> 0 -> 1 and nothing else.
     let seq: Vec<(i32, i32)> = sim
         .transitions

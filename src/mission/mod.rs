@@ -10,8 +10,11 @@
 //! - [`params`]: [`MissionParams`] with the Table 1 defaults and their validation.
 //! - [`reserve`]: will the thrust last until a landing in place is complete, at the rate
 //!   the estimate rises (battery drains much faster than calibrated).
-//! - [`automaton`]: the hybrid automaton (modes q = -1..4, emergency flag j), with the
-//!   corrected guard logic written out in its module documentation.
+//! - [`policy`]: the return policies behind one interface: the paper's thrust-loss policy
+//!   (eq. 44, dT_crit, the thrust reserve) and a voltage policy; how to add one.
+//! - [`automaton`]: the hybrid automaton (modes q = -1..4, emergency flag j): the mode
+//!   machine, the guards of section 5.4 (the corrected guard logic is written out in
+//!   [`automaton::guards`]), the entry actions, and each mode's setpoint target.
 //! - [`manager`]: [`MissionManager`], everything above wired together for one control step;
 //!   this is what the controller FMU drives.
 //!
@@ -23,6 +26,7 @@ pub mod automaton;
 pub mod error;
 pub mod manager;
 pub mod params;
+pub mod policy;
 pub mod reserve;
 pub mod setpoint;
 pub mod threshold;
@@ -37,7 +41,8 @@ pub use automaton::{
 };
 pub use error::MissionError;
 pub use manager::{MissionInputs, MissionManager, MissionOutputs};
-pub use params::{MissionParams, ModeGainTable, ModeGains, ReturnPolicy};
+pub use params::{MissionParams, ModeGainTable, ModeGains};
+pub use policy::{BatteryPolicy, ReturnPolicy, ReturnPredicates};
 pub use setpoint::{Setpoint, SetpointGenerator};
 pub use threshold::{calibrate, Calibration, ReturnThreshold, ThrustLossCurve};
 pub use trajectory::{Path, RefPoint, Segment, Trajectory, WaypointFile};

@@ -3,29 +3,9 @@
 use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::automaton::Mode;
+use super::automaton::{Hysteresis, Mode};
 use super::error::MissionError;
-
-/// Which rule decides the return to the pad.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum ReturnPolicy {
-    /// The paper: the estimated thrust loss against dT_M (eq. 44) and dT_crit. Code 0.
-    ThrustLoss,
-    /// PX4-like failsafe on the (low-pass filtered) loaded voltage: return below
-    /// `voltage_return`, land in place below `voltage_critical`. Code 1.
-    Voltage,
-}
-
-impl ReturnPolicy {
-    /// From the FMU's integer code (thrust_loss = 0, voltage = 1).
-    pub fn from_code(code: i32) -> Option<Self> {
-        match code {
-            0 => Some(ReturnPolicy::ThrustLoss),
-            1 => Some(ReturnPolicy::Voltage),
-            _ => None,
-        }
-    }
-}
+pub use super::policy::ReturnPolicy;
 
 /// Speed limit and gains of the setpoint law (40)-(41) for one mode (Remark 1).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -126,15 +106,15 @@ pub struct MissionParams {
     /// z_traj, NED height of the trajectory and of take-off, m (Table 1: -1.5).
     pub z_traj: f64,
     /// r_m: enter landing within this planar distance of the pad, m (Table 1: 0.15).
-    pub r_m: f64,
+    pub pad_entry_radius: f64,
     /// r_t: leave landing beyond this planar distance of the pad, m (Table 1: 0.25).
-    pub r_t: f64,
+    pub pad_exit_radius: f64,
     /// h_a: disarm below this altitude, m (Table 1: 0.05).
     pub h_a: f64,
     /// R_m: enter tracking within this distance of p_r(t_gen), m (Table 1: 0.07).
-    pub tracking_r_m: f64,
+    pub tracking_entry_radius: f64,
     /// R_t: leave tracking beyond this distance of p_r(t_gen), m (Table 1: 0.13).
-    pub tracking_r_t: f64,
+    pub tracking_exit_radius: f64,
     /// Resume radius of Guards (2,1)/(2,0): resuming from the landing macro-mode goes to
     /// tracking within this distance of p_r(t_gen), to the approach beyond. Default
     /// (R_m + R_t)/2 = 0.10 m, the "intermediate value" the text describes; the printed
@@ -185,11 +165,11 @@ impl Default for MissionParams {
             delta_crit: 0.03,
             v_traj: 0.5,
             z_traj: -1.5,
-            r_m: 0.15,
-            r_t: 0.25,
+            pad_entry_radius: 0.15,
+            pad_exit_radius: 0.25,
             h_a: 0.05,
-            tracking_r_m: 0.07,
-            tracking_r_t: 0.13,
+            tracking_entry_radius: 0.07,
+            tracking_exit_radius: 0.13,
             resume_radius: 0.10,
             eps_z: 0.1,
             gains: ModeGainTable::default(),
@@ -283,12 +263,15 @@ impl MissionParams {
                 format!("must be < 0 (NED, above the ground), got {}", p.z_traj),
             ));
         }
-        positive("r_m", p.r_m)?;
-        positive("r_t", p.r_t)?;
-        if p.r_m >= p.r_t {
+        positive("r_m", p.pad_entry_radius)?;
+        positive("r_t", p.pad_exit_radius)?;
+        if p.pad_entry_radius >= p.pad_exit_radius {
             return Err(MissionError::param(
                 "r_m",
-                format!("r_m must be < r_t for hysteresis ({} >= {})", p.r_m, p.r_t),
+                format!(
+                    "r_m must be < r_t for hysteresis ({} >= {})",
+                    p.pad_entry_radius, p.pad_exit_radius
+                ),
             ));
         }
         positive("h_a", p.h_a)?;
@@ -303,24 +286,24 @@ impl MissionParams {
                 ),
             ));
         }
-        positive("R_m", p.tracking_r_m)?;
-        positive("R_t", p.tracking_r_t)?;
-        if p.tracking_r_m >= p.tracking_r_t {
+        positive("R_m", p.tracking_entry_radius)?;
+        positive("R_t", p.tracking_exit_radius)?;
+        if p.tracking_entry_radius >= p.tracking_exit_radius {
             return Err(MissionError::param(
                 "R_m",
                 format!(
                     "R_m must be < R_t for hysteresis ({} >= {})",
-                    p.tracking_r_m, p.tracking_r_t
+                    p.tracking_entry_radius, p.tracking_exit_radius
                 ),
             ));
         }
         positive("resume_radius", p.resume_radius)?;
-        if p.resume_radius >= p.tracking_r_t {
+        if p.resume_radius >= p.tracking_exit_radius {
             return Err(MissionError::param(
                 "resume_radius",
                 format!(
                     "must be < R_t ({} >= {}), or tracking is left right after resuming",
-                    p.resume_radius, p.tracking_r_t
+                    p.resume_radius, p.tracking_exit_radius
                 ),
             ));
         }
@@ -363,6 +346,22 @@ impl MissionParams {
         Vector2::new(p.x - self.pad_x, p.y - self.pad_y)
     }
 
+    /// The tracking band of Guards (0,1) and (1,0): entered within R_m, left beyond R_t.
+    pub fn tracking_band(&self) -> Hysteresis {
+        Hysteresis {
+            enter: self.tracking_entry_radius,
+            leave: self.tracking_exit_radius,
+        }
+    }
+
+    /// The pad band of Guards (2,3) and (3,2): entered within r_m, left beyond r_t.
+    pub fn pad_band(&self) -> Hysteresis {
+        Hysteresis {
+            enter: self.pad_entry_radius,
+            leave: self.pad_exit_radius,
+        }
+    }
+
     /// The v_M of eq. (44): the landing approach's speed limit (the flight back to the pad).
     pub fn return_speed(&self) -> f64 {
         self.gains.landing_approach.v_m
@@ -383,16 +382,22 @@ mod tests {
         assert_eq!(p.delta_crit, 0.03);
         assert_eq!(p.gains.tracking, ModeGains::uniform(0.8, 0.5));
         assert_eq!((p.v_traj, p.z_traj), (0.5, -1.5));
-        assert_eq!((p.r_m, p.r_t, p.h_a), (0.15, 0.25, 0.05));
-        assert_eq!((p.tracking_r_m, p.tracking_r_t, p.eps_z), (0.07, 0.13, 0.1));
+        assert_eq!(
+            (p.pad_entry_radius, p.pad_exit_radius, p.h_a),
+            (0.15, 0.25, 0.05)
+        );
+        assert_eq!(
+            (p.tracking_entry_radius, p.tracking_exit_radius, p.eps_z),
+            (0.07, 0.13, 0.1)
+        );
     }
 
     #[test]
     fn validation_names_the_parameter() {
         type Edit = Box<dyn Fn(&mut MissionParams)>;
         let cases: Vec<(Edit, &str)> = vec![
-            (Box::new(|p| p.r_m = 0.3), "`r_m`"),
-            (Box::new(|p| p.tracking_r_m = 0.2), "`R_m`"),
+            (Box::new(|p| p.pad_entry_radius = 0.3), "`r_m`"),
+            (Box::new(|p| p.tracking_entry_radius = 0.2), "`R_m`"),
             (Box::new(|p| p.dt_m_max = 0.4), "`dT_M_max`"),
             (Box::new(|p| p.delta_crit = 0.2), "`delta_crit`"),
             (Box::new(|p| p.delta_m = 0.0), "`delta_M`"),
