@@ -343,179 +343,179 @@ mod tests {
     #[test]
     fn guards_by_hand() {
         let params = MissionParams::default();
-        let mut a = Automaton::new(params, None);
+        let mut automaton = Automaton::new(params, None);
         // Take-off: climbing, not yet within eps_z.
-        let o = a.update(&input(V3::new(0.0, 0.0, -1.0), 0.0), 0.01);
-        assert_eq!(o.mode, Mode::TakeOff);
-        assert!(o.armed && o.transitions.is_empty());
-        assert!((o.target.eps - V3::new(0.0, 0.0, 0.5)).norm() < 1e-12);
+        let out = automaton.update(&input(V3::new(0.0, 0.0, -1.0), 0.0), 0.01);
+        assert_eq!(out.mode, Mode::TakeOff);
+        assert!(out.armed && out.transitions.is_empty());
+        assert!((out.target.eps - V3::new(0.0, 0.0, 0.5)).norm() < 1e-12);
         // Within eps_z: approach.
-        let o = a.update(&input(V3::new(0.0, 0.0, -1.45), 0.0), 0.01);
-        assert_eq!(o.mode, Mode::Approach);
-        assert_eq!(o.transitions[0].reason, TransitionReason::TakeOffComplete);
+        let out = automaton.update(&input(V3::new(0.0, 0.0, -1.45), 0.0), 0.01);
+        assert_eq!(out.mode, Mode::Approach);
+        assert_eq!(out.transitions[0].reason, TransitionReason::TakeOffComplete);
         // Within R_m of p_r: tracking; t_gen starts.
-        let o = a.update(&input(V3::new(1.95, 0.0, -1.5), 0.0), 0.01);
-        assert_eq!(o.mode, Mode::Tracking);
-        assert_eq!(o.t_gen, 0.0);
-        assert!((a.t_gen() - 0.01).abs() < 1e-15);
+        let out = automaton.update(&input(V3::new(1.95, 0.0, -1.5), 0.0), 0.01);
+        assert_eq!(out.mode, Mode::Tracking);
+        assert_eq!(out.t_gen, 0.0);
+        assert!((automaton.t_gen() - 0.01).abs() < 1e-15);
         // 0.10 away: inside R_t, stays.
-        let o = a.update(&input(V3::new(1.9, 0.0, -1.5), 0.1), 0.01);
-        assert_eq!(o.mode, Mode::Tracking);
+        let out = automaton.update(&input(V3::new(1.9, 0.0, -1.5), 0.1), 0.01);
+        assert_eq!(out.mode, Mode::Tracking);
         // Beyond R_t: approach, t_gen frozen.
-        let o = a.update(&input(V3::new(1.85, 0.0, -1.5), 0.1), 0.01);
-        assert_eq!(o.mode, Mode::Approach);
-        let tg = a.t_gen();
-        a.update(&input(V3::new(1.9, 0.0, -1.5), 0.1), 0.01);
-        assert_eq!(a.t_gen(), tg);
-        assert_eq!(a.mode(), Mode::Approach, "0.10 > R_m: no re-entry");
-        a.update(&input(V3::new(1.95, 0.0, -1.5), 0.1), 0.01);
-        assert_eq!(a.mode(), Mode::Tracking);
+        let out = automaton.update(&input(V3::new(1.85, 0.0, -1.5), 0.1), 0.01);
+        assert_eq!(out.mode, Mode::Approach);
+        let tg = automaton.t_gen();
+        automaton.update(&input(V3::new(1.9, 0.0, -1.5), 0.1), 0.01);
+        assert_eq!(automaton.t_gen(), tg);
+        assert_eq!(automaton.mode(), Mode::Approach, "0.10 > R_m: no re-entry");
+        automaton.update(&input(V3::new(1.95, 0.0, -1.5), 0.1), 0.01);
+        assert_eq!(automaton.mode(), Mode::Tracking);
         // theta >= dT_M far from the pad: landing approach, return counted.
-        let o = a.update(&input(V3::new(1.95, 0.0, -1.5), 0.2), 0.01);
-        assert_eq!(o.mode, Mode::LandingApproach);
-        assert_eq!(o.return_count, 1);
-        assert_eq!(o.target.eps, V3::new(1.95, 0.0, 0.0));
-        assert_eq!(o.target.v_r, V3::zeros());
+        let out = automaton.update(&input(V3::new(1.95, 0.0, -1.5), 0.2), 0.01);
+        assert_eq!(out.mode, Mode::LandingApproach);
+        assert_eq!(out.return_count, 1);
+        assert_eq!(out.target.eps, V3::new(1.95, 0.0, 0.0));
+        assert_eq!(out.target.v_r, V3::zeros());
         // Small dip (noise) below dT_M: stays in landing (hysteresis delta_M).
-        let o = a.update(&input(V3::new(1.0, 0.0, -1.5), 0.17), 0.01);
-        assert_eq!(o.mode, Mode::LandingApproach);
+        let out = automaton.update(&input(V3::new(1.0, 0.0, -1.5), 0.17), 0.01);
+        assert_eq!(out.mode, Mode::LandingApproach);
         // Between r_m and r_t: still approaching.
-        a.update(&input(V3::new(0.2, 0.0, -1.5), 0.2), 0.01);
-        assert_eq!(a.mode(), Mode::LandingApproach);
-        a.update(&input(V3::new(0.14, 0.0, -1.5), 0.2), 0.01);
-        assert_eq!(a.mode(), Mode::Landing);
+        automaton.update(&input(V3::new(0.2, 0.0, -1.5), 0.2), 0.01);
+        assert_eq!(automaton.mode(), Mode::LandingApproach);
+        automaton.update(&input(V3::new(0.14, 0.0, -1.5), 0.2), 0.01);
+        assert_eq!(automaton.mode(), Mode::Landing);
         // Drift to 0.2 (< r_t): stays landing; 0.26: back to approach.
-        a.update(&input(V3::new(0.2, 0.0, -1.0), 0.2), 0.01);
-        assert_eq!(a.mode(), Mode::Landing);
-        a.update(&input(V3::new(0.26, 0.0, -1.0), 0.2), 0.01);
-        assert_eq!(a.mode(), Mode::LandingApproach);
-        a.update(&input(V3::new(0.1, 0.0, -1.0), 0.2), 0.01);
-        assert_eq!(a.mode(), Mode::Landing);
+        automaton.update(&input(V3::new(0.2, 0.0, -1.0), 0.2), 0.01);
+        assert_eq!(automaton.mode(), Mode::Landing);
+        automaton.update(&input(V3::new(0.26, 0.0, -1.0), 0.2), 0.01);
+        assert_eq!(automaton.mode(), Mode::LandingApproach);
+        automaton.update(&input(V3::new(0.1, 0.0, -1.0), 0.2), 0.01);
+        assert_eq!(automaton.mode(), Mode::Landing);
         // Touchdown.
-        let o = a.update(&input(V3::new(0.1, 0.0, -0.04), 0.2), 0.01);
-        assert_eq!(o.mode, Mode::Disarm);
-        assert!(!o.armed && o.freeze_adaptation);
+        let out = automaton.update(&input(V3::new(0.1, 0.0, -0.04), 0.2), 0.01);
+        assert_eq!(out.mode, Mode::Disarm);
+        assert!(!out.armed && out.freeze_adaptation);
         // Charge: rising edge -> reset request; next step with the reset estimate: take-off.
-        let mut i = input(V3::new(0.1, 0.0, 0.0), 0.2);
-        i.measured.charge_complete = true;
-        let o = a.update(&i, 0.01);
-        assert!(o.reset_estimate);
-        assert_eq!(o.mode, Mode::Disarm);
-        i.measured.thrust_loss_est = 0.16; // > dT_M - delta_M: wait
-        let o = a.update(&i, 0.01);
-        assert!(!o.reset_estimate);
-        assert_eq!(o.mode, Mode::Disarm);
-        i.measured.thrust_loss_est = 0.0;
-        let o = a.update(&i, 0.01);
-        assert_eq!(o.mode, Mode::TakeOff);
-        assert_eq!(o.transitions[0].reason, TransitionReason::Recharged);
+        let mut inp = input(V3::new(0.1, 0.0, 0.0), 0.2);
+        inp.measured.charge_complete = true;
+        let out = automaton.update(&inp, 0.01);
+        assert!(out.reset_estimate);
+        assert_eq!(out.mode, Mode::Disarm);
+        inp.measured.thrust_loss_est = 0.16; // > dT_M - delta_M: wait
+        let out = automaton.update(&inp, 0.01);
+        assert!(!out.reset_estimate);
+        assert_eq!(out.mode, Mode::Disarm);
+        inp.measured.thrust_loss_est = 0.0;
+        let out = automaton.update(&inp, 0.01);
+        assert_eq!(out.mode, Mode::TakeOff);
+        assert_eq!(out.transitions[0].reason, TransitionReason::Recharged);
         // Take-off goes above the pad: eps_xy = p - pad.
-        assert_eq!(o.target.eps.x, 0.1);
+        assert_eq!(out.target.eps.x, 0.1);
     }
 
     #[test]
     fn resume_from_landing_uses_the_resume_radius() {
-        let mut a = Automaton::new(MissionParams::default(), None);
-        a.update(&input(V3::new(1.95, 0.0, -1.5), 0.0), 0.01); // -1 -> 1 directly
-        assert_eq!(a.mode(), Mode::Tracking);
-        a.update(&input(V3::new(1.95, 0.0, -1.5), 0.21), 0.01);
-        assert_eq!(a.mode(), Mode::LandingApproach);
+        let mut automaton = Automaton::new(MissionParams::default(), None);
+        automaton.update(&input(V3::new(1.95, 0.0, -1.5), 0.0), 0.01); // -1 -> 1 directly
+        assert_eq!(automaton.mode(), Mode::Tracking);
+        automaton.update(&input(V3::new(1.95, 0.0, -1.5), 0.21), 0.01);
+        assert_eq!(automaton.mode(), Mode::LandingApproach);
         // Estimate falls to dT_M - delta_M at 0.09 from p_r (< resume radius 0.10).
-        let o = a.update(&input(V3::new(1.91, 0.0, -1.5), 0.15), 0.01);
-        assert_eq!(o.mode, Mode::Tracking);
-        assert_eq!(o.transitions[0].reason, TransitionReason::Resume);
-        a.update(&input(V3::new(1.95, 0.0, -1.5), 0.21), 0.01);
-        let o = a.update(&input(V3::new(1.8, 0.0, -1.5), 0.15), 0.01);
-        assert_eq!(o.mode, Mode::Approach);
+        let out = automaton.update(&input(V3::new(1.91, 0.0, -1.5), 0.15), 0.01);
+        assert_eq!(out.mode, Mode::Tracking);
+        assert_eq!(out.transitions[0].reason, TransitionReason::Resume);
+        automaton.update(&input(V3::new(1.95, 0.0, -1.5), 0.21), 0.01);
+        let out = automaton.update(&input(V3::new(1.8, 0.0, -1.5), 0.15), 0.01);
+        assert_eq!(out.mode, Mode::Approach);
     }
 
     #[test]
     fn emergency_and_its_hysteresis() {
-        let mut a = Automaton::new(MissionParams::default(), None);
-        a.update(&input(V3::new(1.95, 0.0, -1.5), 0.0), 0.01);
+        let mut automaton = Automaton::new(MissionParams::default(), None);
+        automaton.update(&input(V3::new(1.95, 0.0, -1.5), 0.0), 0.01);
         // Critical directly from tracking: land in place.
-        let o = a.update(&input(V3::new(1.95, 0.0, -1.5), 0.36), 0.01);
-        assert_eq!(o.mode, Mode::Landing);
-        assert!(o.emergency);
-        assert_eq!(o.target.eps, V3::new(0.0, 0.0, -1.5));
-        assert_eq!(o.return_count, 0);
+        let out = automaton.update(&input(V3::new(1.95, 0.0, -1.5), 0.36), 0.01);
+        assert_eq!(out.mode, Mode::Landing);
+        assert!(out.emergency);
+        assert_eq!(out.target.eps, V3::new(0.0, 0.0, -1.5));
+        assert_eq!(out.return_count, 0);
         // Just below dT_crit: stays in emergency (delta_crit).
-        let o = a.update(&input(V3::new(1.95, 0.0, -1.2), 0.33), 0.01);
-        assert!(o.emergency && o.mode == Mode::Landing);
+        let out = automaton.update(&input(V3::new(1.95, 0.0, -1.2), 0.33), 0.01);
+        assert!(out.emergency && out.mode == Mode::Landing);
         // Below dT_crit - delta_crit: cancelled, off the pad: landing approach.
-        let o = a.update(&input(V3::new(1.95, 0.0, -1.2), 0.31), 0.01);
-        assert!(!o.emergency);
-        assert_eq!(o.mode, Mode::LandingApproach);
+        let out = automaton.update(&input(V3::new(1.95, 0.0, -1.2), 0.31), 0.01);
+        assert!(!out.emergency);
+        assert_eq!(out.mode, Mode::LandingApproach);
         // Again critical in landing approach: landing in place.
-        let o = a.update(&input(V3::new(1.5, 0.0, -1.2), 0.4), 0.01);
-        assert!(o.emergency && o.mode == Mode::Landing);
-        let o = a.update(&input(V3::new(1.5, 0.0, -0.03), 0.4), 0.01);
-        assert_eq!(o.mode, Mode::Disarm);
-        assert_eq!(o.mission_status, MissionStatus::Emergency);
+        let out = automaton.update(&input(V3::new(1.5, 0.0, -1.2), 0.4), 0.01);
+        assert!(out.emergency && out.mode == Mode::Landing);
+        let out = automaton.update(&input(V3::new(1.5, 0.0, -0.03), 0.4), 0.01);
+        assert_eq!(out.mode, Mode::Disarm);
+        assert_eq!(out.mission_status, MissionStatus::Emergency);
         // Terminal: a charge (impossible off the pad anyway) does not restart it.
-        let mut i = input(V3::new(1.5, 0.0, 0.0), 0.0);
-        i.measured.charge_complete = true;
+        let mut inp = input(V3::new(1.5, 0.0, 0.0), 0.0);
+        inp.measured.charge_complete = true;
         for _ in 0..3 {
-            let o = a.update(&i, 0.01);
-            assert_eq!(o.mode, Mode::Disarm);
-            assert_eq!(o.mission_status, MissionStatus::Emergency);
+            let out = automaton.update(&inp, 0.01);
+            assert_eq!(out.mode, Mode::Disarm);
+            assert_eq!(out.mission_status, MissionStatus::Emergency);
         }
     }
 
     #[test]
     fn exhausted_thrust_lands_in_place_and_stays_latched() {
-        let mut a = Automaton::new(MissionParams::default(), None);
-        a.update(&input(V3::new(1.95, 0.0, -1.5), 0.0), 0.01);
-        assert_eq!(a.mode(), Mode::Tracking);
+        let mut automaton = Automaton::new(MissionParams::default(), None);
+        automaton.update(&input(V3::new(1.95, 0.0, -1.5), 0.0), 0.01);
+        assert_eq!(automaton.mode(), Mode::Tracking);
         // The estimate is frozen below every threshold, but the thrust is exhausted.
-        let mut i = input(V3::new(1.95, 0.0, -1.3), 0.12);
-        i.thrust_exhausted = true;
-        let o = a.update(&i, 0.01);
-        assert_eq!(o.mode, Mode::Landing);
-        assert!(o.emergency);
-        assert_eq!(o.transitions[0].reason, TransitionReason::ThrustExhausted);
-        assert_eq!(o.target.eps, V3::new(0.0, 0.0, -1.3), "straight down");
-        assert_eq!(o.return_count, 0);
+        let mut inp = input(V3::new(1.95, 0.0, -1.3), 0.12);
+        inp.thrust_exhausted = true;
+        let out = automaton.update(&inp, 0.01);
+        assert_eq!(out.mode, Mode::Landing);
+        assert!(out.emergency);
+        assert_eq!(out.transitions[0].reason, TransitionReason::ThrustExhausted);
+        assert_eq!(out.target.eps, V3::new(0.0, 0.0, -1.3), "straight down");
+        assert_eq!(out.return_count, 0);
         // Descending relieves the limit; the low estimate must not cancel the emergency
         // (flying home would need the thrust that ran out).
         for k in 0..100 {
-            let o = a.update(
+            let out = automaton.update(
                 &input(V3::new(1.95, 0.0, -1.2 + 0.01 * k as f64), 0.12),
                 0.01,
             );
             assert!(
-                o.emergency && o.mode == Mode::Landing,
+                out.emergency && out.mode == Mode::Landing,
                 "cancelled at step {k}"
             );
         }
-        let o = a.update(&input(V3::new(1.95, 0.0, -0.04), 0.12), 0.01);
-        assert_eq!(o.mode, Mode::Disarm);
-        assert_eq!(o.mission_status, MissionStatus::Emergency, "off the pad");
+        let out = automaton.update(&input(V3::new(1.95, 0.0, -0.04), 0.12), 0.01);
+        assert_eq!(out.mode, Mode::Disarm);
+        assert_eq!(out.mission_status, MissionStatus::Emergency, "off the pad");
     }
 
     #[test]
     fn exhausted_thrust_is_cleared_by_a_recharge() {
-        let mut a = Automaton::new(MissionParams::default(), None);
-        a.update(&input(V3::new(1.95, 0.0, -1.5), 0.0), 0.01);
+        let mut automaton = Automaton::new(MissionParams::default(), None);
+        automaton.update(&input(V3::new(1.95, 0.0, -1.5), 0.0), 0.01);
         // Exhausted over the pad: lands on it, recharges, and flies again.
-        let mut i = input(V3::new(0.05, 0.0, -1.4), 0.12);
-        i.thrust_exhausted = true;
-        a.update(&i, 0.01);
-        assert!(a.emergency());
-        a.update(&input(V3::new(0.05, 0.0, -0.03), 0.12), 0.01);
-        assert_eq!(a.mode(), Mode::Disarm);
-        assert_eq!(a.status(), MissionStatus::Running, "on the pad");
-        let mut c = input(V3::new(0.05, 0.0, 0.0), 0.12);
-        c.measured.charge_complete = true;
-        a.update(&c, 0.01);
-        c.measured.thrust_loss_est = 0.0;
-        let o = a.update(&c, 0.01);
-        assert_eq!(o.mode, Mode::TakeOff);
-        assert!(!o.emergency);
+        let mut inp = input(V3::new(0.05, 0.0, -1.4), 0.12);
+        inp.thrust_exhausted = true;
+        automaton.update(&inp, 0.01);
+        assert!(automaton.emergency());
+        automaton.update(&input(V3::new(0.05, 0.0, -0.03), 0.12), 0.01);
+        assert_eq!(automaton.mode(), Mode::Disarm);
+        assert_eq!(automaton.status(), MissionStatus::Running, "on the pad");
+        let mut charged = input(V3::new(0.05, 0.0, 0.0), 0.12);
+        charged.measured.charge_complete = true;
+        automaton.update(&charged, 0.01);
+        charged.measured.thrust_loss_est = 0.0;
+        let out = automaton.update(&charged, 0.01);
+        assert_eq!(out.mode, Mode::TakeOff);
+        assert!(!out.emergency);
         // Flying again with a low estimate: no emergency carried over.
-        let o = a.update(&input(V3::new(0.05, 0.0, -1.0), 0.0), 0.01);
-        assert_eq!(o.mode, Mode::TakeOff);
-        assert!(!o.emergency);
+        let out = automaton.update(&input(V3::new(0.05, 0.0, -1.0), 0.0), 0.01);
+        assert_eq!(out.mode, Mode::TakeOff);
+        assert!(!out.emergency);
     }
 
     #[test]
@@ -524,25 +524,25 @@ mod tests {
             mission_enabled: false,
             ..MissionParams::default()
         };
-        let mut a = Automaton::new(params, None);
-        a.update(&input(V3::new(1.95, 0.0, -1.5), 0.0), 0.01);
-        let mut i = input(V3::new(1.95, 0.0, -1.5), 0.12);
-        i.thrust_exhausted = true;
-        let o = a.update(&i, 0.01);
-        assert_eq!(o.mode, Mode::Tracking);
-        assert!(!o.emergency);
+        let mut automaton = Automaton::new(params, None);
+        automaton.update(&input(V3::new(1.95, 0.0, -1.5), 0.0), 0.01);
+        let mut inp = input(V3::new(1.95, 0.0, -1.5), 0.12);
+        inp.thrust_exhausted = true;
+        let out = automaton.update(&inp, 0.01);
+        assert_eq!(out.mode, Mode::Tracking);
+        assert!(!out.emergency);
     }
 
     #[test]
     fn serde_round_trip_resumes_identically() {
-        let mut a = Automaton::new(MissionParams::default(), None);
-        a.update(&input(V3::new(1.95, 0.0, -1.5), 0.0), 0.01);
-        let bytes = bincode::serialize(&a).unwrap();
-        let mut b: Automaton = bincode::deserialize(&bytes).unwrap();
-        assert_eq!(a, b);
+        let mut automaton = Automaton::new(MissionParams::default(), None);
+        automaton.update(&input(V3::new(1.95, 0.0, -1.5), 0.0), 0.01);
+        let bytes = bincode::serialize(&automaton).unwrap();
+        let mut restored: Automaton = bincode::deserialize(&bytes).unwrap();
+        assert_eq!(automaton, restored);
         for k in 0..50 {
-            let i = input(V3::new(1.95 - 0.01 * k as f64, 0.0, -1.5), 0.004 * k as f64);
-            assert_eq!(a.update(&i, 0.01), b.update(&i, 0.01));
+            let inp = input(V3::new(1.95 - 0.01 * k as f64, 0.0, -1.5), 0.004 * k as f64);
+            assert_eq!(automaton.update(&inp, 0.01), restored.update(&inp, 0.01));
         }
     }
 }

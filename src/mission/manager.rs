@@ -89,9 +89,9 @@ impl MissionManager {
 
     /// dT_M at position `p` (eq. 44).
     pub fn dt_m_at(&self, p: &V3) -> f64 {
-        let d = self.params.psi_perp(p).norm();
+        let pad_distance = self.params.psi_perp(p).norm();
         match &self.threshold {
-            Some(t) => t.dt_m(d, self.params.return_speed()),
+            Some(threshold) => threshold.dt_m(pad_distance, self.params.return_speed()),
             None => self.params.dt_m_max,
         }
     }
@@ -126,10 +126,17 @@ impl MissionManager {
             if !self.setpoint.is_initialized() {
                 self.setpoint.reset(inp.p);
             }
-            let g = out.gains;
-            let t = &out.target;
-            self.setpoint
-                .update(&t.eps, &t.eps_dot, &t.v_r, &t.a_r, g.v_m, &g.k_eps, h)
+            let gains = out.gains;
+            let target = &out.target;
+            self.setpoint.update(
+                &target.eps,
+                &target.eps_dot,
+                &target.v_r,
+                &target.a_r,
+                gains.v_m,
+                &gains.k_eps,
+                h,
+            )
         };
         MissionOutputs {
             setpoint,
@@ -161,42 +168,42 @@ mod tests {
     fn after_sink(sink: f64, saturated: bool) -> MissionOutputs {
         let params = MissionParams::default();
         let traj = Trajectory::hover(0.0, 0.0, params.z_traj).unwrap();
-        let mut m = MissionManager::new(params, traj, None).unwrap();
+        let mut manager = MissionManager::new(params, traj, None).unwrap();
         let p = V3::new(0.0, 0.0, -1.0);
-        let first = m.step(&inputs(p, false), 0.002);
+        let first = manager.step(&inputs(p, false), 0.002);
         assert_eq!(first.automaton.mode, Mode::TakeOff);
-        let sp = m.setpoint.p_d();
-        m.step(&inputs(sp + V3::new(0.0, 0.0, sink), saturated), 0.002)
+        let sp = manager.setpoint.p_d();
+        manager.step(&inputs(sp + V3::new(0.0, 0.0, sink), saturated), 0.002)
     }
 
     #[test]
     fn a_saturated_command_on_the_ground_is_a_take_off() {
         let params = MissionParams::default();
         let traj = Trajectory::hover(0.0, 0.0, params.z_traj).unwrap();
-        let mut m = MissionManager::new(params, traj, None).unwrap();
-        let mut i = inputs(V3::zeros(), true);
-        i.on_ground = true;
+        let mut manager = MissionManager::new(params, traj, None).unwrap();
+        let mut inp = inputs(V3::zeros(), true);
+        inp.on_ground = true;
         for _ in 0..1000 {
-            let o = m.step(&i, 0.002);
-            assert_eq!(o.automaton.mode, Mode::TakeOff);
-            assert!(!o.automaton.emergency);
+            let out = manager.step(&inp, 0.002);
+            assert_eq!(out.automaton.mode, Mode::TakeOff);
+            assert!(!out.automaton.emergency);
         }
     }
 
     #[test]
     fn a_saturated_command_below_the_setpoint_is_exhausted_thrust() {
         let eps_z = MissionParams::default().eps_z;
-        let o = after_sink(eps_z + 0.01, true);
+        let out = after_sink(eps_z + 0.01, true);
         assert!(
-            o.automaton.emergency,
+            out.automaton.emergency,
             "sinking with the command at its limit"
         );
-        assert_eq!(o.automaton.mode, Mode::Landing);
+        assert_eq!(out.automaton.mode, Mode::Landing);
         // Within eps_z, or not saturated, or above the setpoint: nothing happens.
         for (sink, sat) in [(eps_z - 0.01, true), (eps_z + 0.2, false), (-0.3, true)] {
-            let o = after_sink(sink, sat);
-            assert!(!o.automaton.emergency, "sink {sink}, saturated {sat}");
-            assert_eq!(o.automaton.mode, Mode::TakeOff);
+            let out = after_sink(sink, sat);
+            assert!(!out.automaton.emergency, "sink {sink}, saturated {sat}");
+            assert_eq!(out.automaton.mode, Mode::TakeOff);
         }
     }
 }

@@ -107,11 +107,11 @@ impl Segment {
                 ..
             } => {
                 let phi = s / radius;
-                let (sn, cs) = phi.sin_cos();
-                let radial = e1 * cs + e2 * sn;
+                let (sin_phi, cos_phi) = phi.sin_cos();
+                let radial = e1 * cos_phi + e2 * sin_phi;
                 RefPoint {
                     p: center + radial * *radius,
-                    v: (e2 * cs - e1 * sn) * speed,
+                    v: (e2 * cos_phi - e1 * sin_phi) * speed,
                     a: -radial * (speed * speed / radius),
                 }
             }
@@ -229,15 +229,15 @@ impl Path {
         let mut lens = Vec::with_capacity(n_legs);
         for i in 0..n_legs {
             let d = points[(i + 1) % n] - points[i];
-            let l = d.norm();
-            if l < 1e-6 {
+            let length = d.norm();
+            if length < 1e-6 {
                 return Err(format!(
                     "points {i} and {} coincide (degenerate segment)",
                     (i + 1) % n
                 ));
             }
-            dirs.push(d / l);
-            lens.push(l);
+            dirs.push(d / length);
+            lens.push(length);
         }
         // Corner at vertex i joins leg i-1 (incoming) and leg i (outgoing).
         // tangent[i] = distance from the vertex to the arc's tangent points.
@@ -252,8 +252,8 @@ impl Path {
         for &i in &corners {
             let leg_in = (i + n_legs - 1) % n_legs;
             let leg_out = i % n_legs;
-            let c = dirs[leg_in].dot(&dirs[leg_out]).clamp(-1.0, 1.0);
-            let theta = c.acos();
+            let cos_turn = dirs[leg_in].dot(&dirs[leg_out]).clamp(-1.0, 1.0);
+            let theta = cos_turn.acos();
             if theta > std::f64::consts::PI - 1e-3 {
                 return Err(format!("the path reverses direction at point {i}"));
             }
@@ -288,19 +288,19 @@ impl Path {
         };
         let mut segs = Vec::new();
         for leg in 0..n_legs {
-            let a = leg;
-            let b = (leg + 1) % n;
-            let len = lens[leg] - tangent[a] - tangent[b];
+            let start = leg;
+            let end = (leg + 1) % n;
+            let len = lens[leg] - tangent[start] - tangent[end];
             if len > 1e-12 {
                 segs.push(Segment::Line {
-                    start: points[a] + dirs[leg] * tangent[a],
+                    start: points[start] + dirs[leg] * tangent[start],
                     dir: dirs[leg],
                     length: len,
                 });
             }
-            let corner_at_b = closed || b < n - 1;
-            if corner_at_b {
-                if let Some(arc) = arc_at(b) {
+            let corner_at_end = closed || end < n - 1;
+            if corner_at_end {
+                if let Some(arc) = arc_at(end) {
                     segs.push(arc);
                 }
             }
@@ -746,11 +746,11 @@ impl Trajectory {
                 z,
             } => {
                 let phi = speed * t_gen / radius;
-                let (sn, cs) = phi.sin_cos();
+                let (sin_phi, cos_phi) = phi.sin_cos();
                 RefPoint {
-                    p: V3::new(center_x + radius * cs, center_y + radius * sn, *z),
-                    v: V3::new(-speed * sn, speed * cs, 0.0),
-                    a: V3::new(cs, sn, 0.0) * (-speed * speed / radius),
+                    p: V3::new(center_x + radius * cos_phi, center_y + radius * sin_phi, *z),
+                    v: V3::new(-speed * sin_phi, speed * cos_phi, 0.0),
+                    a: V3::new(cos_phi, sin_phi, 0.0) * (-speed * speed / radius),
                 }
             }
             Trajectory::Lawnmower { path, speed, .. }
