@@ -77,9 +77,9 @@ impl Sim {
     ) -> Self {
         let cal = calibrated.then(|| {
             // Endurance test of the same linear battery: 0.002 / s, saturating at 0.45.
-            let t: Vec<f64> = (0..2000).map(|i| i as f64 * 0.15).collect();
-            let l: Vec<f64> = t.iter().map(|&x| (0.002 * x).min(0.45)).collect();
-            calibrate(&t, &l).unwrap()
+            let times: Vec<f64> = (0..2000).map(|i| i as f64 * 0.15).collect();
+            let losses: Vec<f64> = times.iter().map(|&x| (0.002 * x).min(0.45)).collect();
+            calibrate(&times, &losses).unwrap()
         });
         Sim {
             mgr: MissionManager::new(params, traj, cal.as_ref()).unwrap(),
@@ -192,16 +192,16 @@ struct CycleReport {
 fn check_cycles(sim: &Sim, params: &MissionParams) -> CycleReport {
     // t_gen: constant outside q = 1, +h in q = 1.
     for w in sim.steps.windows(2) {
-        let (a, b) = (&w[0].out.automaton, &w[1].out.automaton);
-        let dt = b.t_gen - a.t_gen;
-        if a.mode == Mode::Tracking {
+        let (prev, next) = (&w[0].out.automaton, &w[1].out.automaton);
+        let dt = next.t_gen - prev.t_gen;
+        if prev.mode == Mode::Tracking {
             assert!(
                 (dt - H).abs() < 1e-12,
                 "t_gen must advance in q = 1 at {}",
                 w[0].t
             );
         } else {
-            assert_eq!(dt, 0.0, "t_gen must be frozen in q = {}", a.mode.code());
+            assert_eq!(dt, 0.0, "t_gen must be frozen in q = {}", prev.mode.code());
         }
     }
     // Interruptions (1 -> safe landing) and resumptions (-> 1).
@@ -410,15 +410,19 @@ fn step_past_dt_crit_in_tracking_lands_in_place() {
     let loss: LossFn = Box::new(|t| if t < 40.0 { 0.0 } else { 0.4 });
     let mut sim = Sim::new(MissionParams::default(), lawnmower(), loss);
     sim.run(80.0);
-    let em = sim
+    let emergency = sim
         .transitions
         .iter()
         .find(|(_, _, tr)| tr.reason == TransitionReason::Emergency)
         .unwrap();
-    assert_eq!((em.2.from, em.2.to), (Mode::Tracking, Mode::Landing));
-    let td = sim.transitions.last().unwrap();
-    assert_eq!(td.2.to, Mode::Disarm);
-    let drift = ((td.1.x - em.1.x).powi(2) + (td.1.y - em.1.y).powi(2)).sqrt();
+    assert_eq!(
+        (emergency.2.from, emergency.2.to),
+        (Mode::Tracking, Mode::Landing)
+    );
+    let touchdown = sim.transitions.last().unwrap();
+    assert_eq!(touchdown.2.to, Mode::Disarm);
+    let drift =
+        ((touchdown.1.x - emergency.1.x).powi(2) + (touchdown.1.y - emergency.1.y).powi(2)).sqrt();
     assert!(drift < 0.2, "{drift}");
     assert_eq!(sim.mgr.automaton().status(), MissionStatus::Emergency);
     assert_eq!(sim.mgr.automaton().return_count(), 0);
@@ -432,11 +436,11 @@ fn t_gen_end_completes_the_mission_on_the_pad() {
     };
     let mut sim = Sim::new(params.clone(), circle(), linear_loss(0.0005));
     sim.run(100.0);
-    let a = sim.mgr.automaton();
-    assert_eq!(a.status(), MissionStatus::Complete);
-    assert_eq!(a.mode(), Mode::Disarm);
-    assert_eq!(a.t_gen(), 30.0);
-    assert_eq!(a.return_count(), 1);
+    let automaton = sim.mgr.automaton();
+    assert_eq!(automaton.status(), MissionStatus::Complete);
+    assert_eq!(automaton.mode(), Mode::Disarm);
+    assert_eq!(automaton.t_gen(), 30.0);
+    assert_eq!(automaton.return_count(), 1);
     let last = sim.steps.last().unwrap();
     assert!(!last.out.automaton.armed);
     let d = (last.p.x.powi(2) + last.p.y.powi(2)).sqrt();
@@ -462,9 +466,9 @@ fn open_waypoint_route_is_flown_once() {
     let dur = tr.duration().unwrap();
     let mut sim = Sim::new(MissionParams::default(), tr, linear_loss(0.0));
     sim.run(dur + 60.0);
-    let a = sim.mgr.automaton();
-    assert_eq!(a.status(), MissionStatus::Complete);
-    assert_eq!(a.t_gen(), dur);
+    let automaton = sim.mgr.automaton();
+    assert_eq!(automaton.status(), MissionStatus::Complete);
+    assert_eq!(automaton.t_gen(), dur);
 }
 
 #[test]
@@ -554,9 +558,9 @@ fn serialized_manager_resumes_bit_identically() {
             voltage: 15.0,
             thrust_saturated: k % 500 > 480,
         };
-        let a = original.step(&inp, H);
-        let b = copy.step(&inp, H);
-        assert_eq!(a, b);
+        let out_original = original.step(&inp, H);
+        let out_copy = copy.step(&inp, H);
+        assert_eq!(out_original, out_copy);
     }
     assert_eq!(original, copy);
 }
