@@ -16,7 +16,9 @@ const MAGIC: &[u8; 8] = b"QFMUSTAT";
 /// Bumped whenever the layout of any model's state changes.
 /// 2: the plant's expansion references and the generator's held normal.
 /// 3: the charger's `flown`, the controller's no-plant detection.
-pub const FORMAT_VERSION: u32 = 3;
+/// 4: the mission automaton's mode machine (mode, time in mode, transition count) and its
+///    return policy's state (voltage filter or thrust reserve) as one enum.
+pub const FORMAT_VERSION: u32 = 4;
 
 /// Everything an instance needs to continue exactly where it was.
 #[derive(Debug, Clone, Serialize, Deserialize)]
