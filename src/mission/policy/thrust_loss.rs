@@ -100,3 +100,51 @@ impl BatteryPolicy for ThrustLossPolicy {
         TransitionReason::ThrustLossReturn
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn observation(theta: f64, armed: bool, recharged: bool) -> Observation {
+        Observation {
+            theta,
+            voltage: 0.0,
+            on_ground: false,
+            armed,
+            recharged,
+        }
+    }
+
+    #[test]
+    fn predicates_at_the_thresholds_of_eq_44_and_dt_crit() {
+        let p = MissionParams::default();
+        let policy = ThrustLossPolicy::new(None);
+        let dt_m = 0.18;
+        let at = |theta: f64| policy.predicates(&p, theta, dt_m);
+        assert!(at(dt_m).low && !at(dt_m - 1e-9).low);
+        let resume = dt_m - p.delta_m;
+        assert!(at(resume).resume && at(resume).ready);
+        assert!(!at(resume + 1e-9).resume && !at(resume + 1e-9).ready);
+        assert!(at(p.dt_crit).critical && !at(p.dt_crit - 1e-9).critical);
+        let cancel = p.dt_crit - p.delta_crit;
+        assert!(at(cancel).cancel && !at(cancel + 1e-9).cancel);
+    }
+
+    #[test]
+    fn the_reserve_learns_only_with_the_motors_on_and_not_in_a_recharge_step() {
+        let p = MissionParams::default();
+        let mut policy = ThrustLossPolicy::new(Some(0.5));
+        let h = 0.01;
+        for k in 0..100 {
+            policy.observe(&p, &observation(0.01 * k as f64, false, false), h);
+        }
+        assert_eq!(policy.reserve().rate(), 0.0, "disarmed: nothing learnt");
+        policy.observe(&p, &observation(0.1, true, false), h);
+        policy.observe(&p, &observation(0.2, true, true), h);
+        assert_eq!(policy.reserve().rate(), 0.0, "the recharge step is skipped");
+        policy.observe(&p, &observation(0.3, true, false), h);
+        assert!(policy.reserve().rate() > 0.0);
+        policy.recharged();
+        assert_eq!(policy.reserve().rate(), 0.0);
+    }
+}

@@ -80,3 +80,56 @@ impl BatteryPolicy for VoltagePolicy {
         self.filtered
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn observation(voltage: f64) -> Observation {
+        Observation {
+            theta: 0.0,
+            voltage,
+            on_ground: false,
+            armed: true,
+            recharged: false,
+        }
+    }
+
+    #[test]
+    fn filter_starts_at_the_first_measurement_and_a_recharge_empties_it() {
+        let p = MissionParams::default();
+        let mut policy = VoltagePolicy::new();
+        assert!(!policy.predicates(&p, 0.0, 0.0).low, "no measurement yet");
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            policy.observe(&p, &observation(bad), 0.01);
+        }
+        assert_eq!(policy.voltage_filtered(), None);
+        policy.observe(&p, &observation(15.0), 0.01);
+        assert_eq!(policy.voltage_filtered(), Some(15.0));
+        // One step of the first-order filter towards 13.0 V with tau = 1 s.
+        policy.observe(&p, &observation(13.0), 0.01);
+        let expected = 15.0 + 0.01 / (1.0 + 0.01) * (13.0 - 15.0);
+        assert_eq!(policy.voltage_filtered(), Some(expected));
+        policy.recharged();
+        assert_eq!(policy.voltage_filtered(), None);
+    }
+
+    #[test]
+    fn predicates_against_the_return_and_critical_voltages() {
+        let p = MissionParams {
+            voltage_filter_tau: 0.0,
+            ..MissionParams::default()
+        };
+        let mut policy = VoltagePolicy::new();
+        let mut at = |u: f64| {
+            policy.observe(&p, &observation(u), 0.01);
+            policy.predicates(&p, 0.0, 0.0)
+        };
+        let above = at(p.voltage_return);
+        assert!(!above.low && !above.critical && above.ready);
+        let low = at(p.voltage_return - 0.01);
+        assert!(low.low && !low.critical && !low.resume);
+        let critical = at(p.voltage_critical - 0.01);
+        assert!(critical.critical && !critical.cancel);
+    }
+}
