@@ -14,7 +14,7 @@
 //!   status, the policy's resets).
 //! - [`target`]: the setpoint error each mode hands the setpoint generator (48, 50, 53,
 //!   54, 38-39).
-//! - [`crate::mission::policy`]: the return policies that judge the battery.
+//! - [`crate::policy`]: the return policies that judge the battery.
 //!
 //! Every transition is checked against [`ALLOWED_EDGES`] (debug assertion) and reported in
 //! [`AutomatonOutput::transitions`] with its reason.

@@ -30,7 +30,7 @@
 //!    [`ActivePolicy::new`] and the two accessors).
 //! 3. Its parameters, if any: fields of [`super::MissionParams`] with their validation.
 //! 4. The controller FMU: the `return_policy` code and the new parameters in
-//!    `modelDescription/QuadController.xml` and `src/fmu/quad_controller.rs`.
+//!    `modelDescription/QuadController.xml` and `crates/quad_models/src/fmu/quad_controller.rs`.
 //!
 //! A policy that starts a return of a new kind needs a [`TransitionReason`] for it; the
 //! automaton resumes the mission after a return only for [`TransitionReason::ThrustLossReturn`]

@@ -15,8 +15,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::{BatteryPolicy, Observation, ReturnPredicates};
-use crate::mission::automaton::TransitionReason;
-use crate::mission::params::MissionParams;
+use crate::automaton::TransitionReason;
+use crate::params::MissionParams;
 
 /// The voltage policy; its state is the filtered voltage.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -121,7 +121,7 @@ pub enum TransitionReason {
     /// altitude setpoint: no thrust left to fly home, land in place.
     ThrustExhausted,
     /// j := 1: at the rate the estimate rises, the thrust would run out before a landing
-    /// in place is complete ([`crate::mission::reserve`]): land in place now.
+    /// in place is complete ([`crate::reserve`]): land in place now.
     ReserveShort,
     /// j := 0: the estimate fell below dT_crit - delta_crit.
     EmergencyCancelled,
@@ -154,7 +154,7 @@ pub struct Transition {
 
 /// A hysteresis band on a distance or a level: a guard enters at or below `enter` and
 /// leaves at or above `leave` (`enter < leave`, checked by
-/// [`crate::mission::MissionParams::validate`] for the bands of the parameters). Between
+/// [`crate::MissionParams::validate`] for the bands of the parameters). Between
 /// the two the current mode holds, so noise around one threshold cannot make the automaton
 /// chatter.
 #[derive(Debug, Clone, Copy, PartialEq)]

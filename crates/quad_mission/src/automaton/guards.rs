@@ -5,7 +5,7 @@
 //! j the emergency flag ([`Automaton::emergency`]).
 //!
 //! The battery predicates `critical`, `low`, `resume`, `cancel` and `ready` come from the
-//! return policy ([`crate::mission::policy`], one table per policy there); with the
+//! return policy ([`crate::policy`], one table per policy there); with the
 //! mission disabled only `ready` holds.
 //!
 //! **Thrust exhausted.** With the mission enabled, whatever the policy, `critical` also
@@ -20,7 +20,7 @@
 //!
 //! **Thrust reserve** (thrust-loss policy). `critical` also holds, latched in the same way,
 //! once the estimate rises so fast that the thrust would run out before a landing in place
-//! is complete ([`crate::mission::reserve`], [`crate::mission::policy::BatteryPolicy::reserve_short`], reason
+//! is complete ([`crate::reserve`], [`crate::policy::BatteryPolicy::reserve_short`], reason
 //! [`TransitionReason::ReserveShort`]): a battery draining many times faster than the
 //! calibration assumed collapses within seconds of dT_crit, too late to land from there.
 //!
@@ -82,8 +82,8 @@ use serde::{Deserialize, Serialize};
 
 use super::machine::{Mode, TransitionReason};
 use super::{Automaton, AutomatonInput, MissionStatus, ReturnReason};
-use crate::mission::params::MissionParams;
-use crate::mission::policy::ReturnPredicates;
+use crate::params::MissionParams;
+use crate::policy::ReturnPredicates;
 
 /// Why the vehicle lands in place regardless of the battery predicates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -91,7 +91,7 @@ pub(super) enum ForcedLanding {
     /// [`AutomatonInput::thrust_exhausted`].
     ThrustExhausted,
     /// The thrust reserve would run out before a landing in place
-    /// ([`crate::mission::policy::BatteryPolicy::reserve_short`]).
+    /// ([`crate::policy::BatteryPolicy::reserve_short`]).
     ReserveShort,
 }
 

@@ -1,6 +1,6 @@
 //! The paper's return policy (section 5.4): the normalized thrust-loss estimate theta
 //! against the return threshold dT_M of eq. (44) and the critical loss dT_crit, each with
-//! its hysteresis (delta_M, delta_crit); and the thrust reserve of [`crate::mission::reserve`],
+//! its hysteresis (delta_M, delta_crit); and the thrust reserve of [`crate::reserve`],
 //! which forces a landing in place when the estimate rises so fast that the thrust would
 //! run out before that landing is complete.
 //!
@@ -15,9 +15,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::{BatteryPolicy, Observation, ReturnPredicates};
-use crate::mission::automaton::{Hysteresis, TransitionReason};
-use crate::mission::params::MissionParams;
-use crate::mission::reserve::{descent_time, ThrustReserve};
+use crate::automaton::{Hysteresis, TransitionReason};
+use crate::params::MissionParams;
+use crate::reserve::{descent_time, ThrustReserve};
 
 /// The thrust-loss policy; its state is the estimate's rate for the reserve check.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -89,7 +89,7 @@ impl BatteryPolicy for ThrustLossPolicy {
 
     /// At the estimate's current rate the thrust runs out before a landing in place from
     /// `altitude` would be complete, with the safety factor K of eq. (44):
-    /// `T_exhaust K < T_down` ([`crate::mission::reserve`]).
+    /// `T_exhaust K < T_down` ([`crate::reserve`]).
     fn reserve_short(&self, params: &MissionParams, theta: f64, altitude: f64) -> bool {
         let landing = params.gains.landing;
         let t_down = descent_time(altitude, params.h_a, landing.k_eps.z, landing.v_m);

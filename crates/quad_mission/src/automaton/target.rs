@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use super::machine::Mode;
 use super::AutomatonInput;
-use crate::mission::params::MissionParams;
+use crate::params::MissionParams;
 
 type V3 = Vector3<f64>;
 
