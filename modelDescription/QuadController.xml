@@ -297,8 +297,8 @@
     </ScalarVariable>
     <!-- 53 -->
     <ScalarVariable name="gamma_theta" valueReference="53" causality="parameter" variability="fixed"
-      description="Adaptation gain gamma_Theta, eqs. (26), (33)">
-      <Real unit="1" min="0" start="200.0"/>
+      description="Adaptation gain gamma_Theta, eqs. (26), (33); 0: derived so that the estimation loop's dominant time constant is adapt.tau (docs/controllers.md)">
+      <Real unit="1" min="0" start="0.0"/>
     </ScalarVariable>
     <!-- 54 -->
     <ScalarVariable name="theta_min" valueReference="54" causality="parameter" variability="fixed"
@@ -569,6 +569,11 @@
     <ScalarVariable name="thrust_max" valueReference="107" causality="parameter" variability="fixed"
       description="Actuator limit of the collective thrust command (the plant's thrust_max): thrust_cmd never exceeds it, and the adaptive law freezes while the command is limited">
       <Real unit="N" min="1e-06" start="16.0"/>
+    </ScalarVariable>
+    <!-- 108 -->
+    <ScalarVariable name="adapt.tau" valueReference="108" causality="parameter" variability="fixed"
+      description="Design time constant of the thrust-loss estimate: with gamma_theta = 0 the adaptive law's gain puts the dominant root of its linearized hover estimation loop at -1/adapt.tau (docs/controllers.md)">
+      <Real unit="s" min="1e-06" start="1.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

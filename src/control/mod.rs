@@ -7,6 +7,8 @@
 //!   initialization.
 //! - [`projection`]: the projection operator that keeps the estimate in
 //!   `[theta_min, theta_max]`.
+//! - [`tuning`]: the adaptation gain from the design time constant of the estimation
+//!   loop (equal estimation bandwidth for MRAC, CMRAC, PMRAC).
 //! - [`attitude`]: the desired attitude R_d from the thrust direction and the body-rate law.
 //!
 //! # Conventions
@@ -125,6 +127,7 @@ pub mod attitude;
 pub mod lyapunov;
 pub mod position;
 pub mod projection;
+pub mod tuning;
 
 #[cfg(test)]
 mod harness;

@@ -76,6 +76,7 @@
 
 use super::lyapunov::solve_lyapunov;
 use super::projection::Projection;
+use super::tuning::gamma_for_time_constant;
 use super::{ControlError, ControllerKind};
 use nalgebra::{DMatrix, Matrix6, SMatrix, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
@@ -170,19 +171,28 @@ impl Default for PositionGains {
 ///
 /// The adaptive law is written `d theta_hat/dt = -/+ gamma Phi' B_p' P e` exactly as (28)
 /// and (35) print it, so `gamma_theta` is the gain of the law (the Lyapunov function then
-/// carries `Delta Theta^2 / gamma`). Defaults (chosen by simulation of the hover loop with
-/// the default PD gains, `m = 0.8 kg`, ZOH `h = 2 ms`, a 20% thrust-loss step):
+/// carries `Delta Theta^2 / gamma`). Defaults (docs/controllers.md derives each):
 ///
+/// - `tau_est = 1 s` (`adapt.tau`) and `gamma_theta = 0`, which means "derived": the gain
+///   that puts the dominant root of the law's linearized hover estimation loop at
+///   `-1/tau_est` ([`super::tuning`]), so that MRAC, CMRAC and PMRAC estimate a loss
+///   equally fast. Requirement: the estimation loop at least 3 times slower than the
+///   vertical position loop (its poles have real part `-kv.z/(2m)` = -3.1 1/s), so the
+///   estimate does not fight the PD, and fast enough that the 10% drop is learned within a
+///   few seconds (4 tau to 2%). With the default gains and `m = 0.8 kg` the derived gains
+///   are MRAC 85.29, CMRAC 158.0, PMRAC 115.2. A positive `gamma_theta` is used as given.
 /// - `q_weight = (4, 4, 4, 1, 1, 1)`: `Q = diag(q_weight)`. Weighting the position
-///   mismatch above the velocity mismatch raises `P_pv / P_vv`, the "integral" part of the
-///   MRAC law; with `Q = I` MRAC's estimate cannot converge faster than ~0.5 1/s whatever
-///   `gamma`. PMRAC uses only the velocity weights (its `P_pr = Q / (2 k_pr)`).
-/// - `gamma_theta = 200`: PMRAC converges to 5% in ~1.6 s with no overshoot, CMRAC in
-///   ~1.9 s without overshoot; MRAC in ~1.5 s but with a ~19% overshoot of `theta_hat` (the
-///   transient the paper improves on with PMRAC). No oscillation at `h` up to 10 ms.
-/// - `pmrac_k_pr = 10` (`A_pr = -10 I`, 1/s): the PMRAC estimation loop
-///   `s^2 + k_pr s + gamma q_v/(2 k_pr m^2)` has `w_n = 3.95 rad/s`, damping 1.27.
-/// - `cmrac_l = 1` (1/s, all six): output injection that damps MRAC's transient.
+///   mismatch above the velocity mismatch raises `P_pv / P_vv`, the zero MRAC's real
+///   estimation pole tends to as gamma grows (-1.515 1/s here; with `Q = I` it is
+///   -0.5 1/s, and a 1 s design would be out of reach). PMRAC uses only the velocity
+///   weights (its `P_pr = Q / (2 k_pr)`).
+/// - `pmrac_k_pr = 10` (`A_pr = -10 I`, 1/s): with the derived gain the PMRAC loop
+///   `s^2 + k_pr s + gamma q_v/(2 k_pr m^2)` has the real roots -1 and -9 1/s: the
+///   prediction error is 9 times faster than the estimate, so the estimate's step response
+///   is first order to within 1/9 of its time constant, and `k_pr h` = 0.02 at 2 ms.
+/// - `cmrac_l = 1` (1/s, all six): output injection; with the derived gain the CMRAC roots
+///   are -1 and -3.63 +- 4.26i 1/s (MRAC's pair is -2.63 +- 3.80i): L moves the pair away
+///   from the dominant root and damps it.
 /// - `theta_min = 0`, `theta_max = m g` = 7.85 N (normalized loss up to 0.5, above
 ///   `dT_crit` = 0.35 so the mission can see a critical battery), `theta_init = 0` (a fresh
 ///   battery has no loss).
@@ -190,8 +200,12 @@ impl Default for PositionGains {
 ///   half-width.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AdaptiveParams {
-    /// Adaptation gain `gamma_theta` of (28), (35) (1/(kg s) scale, see above).
+    /// Adaptation gain `gamma_theta` of (28), (35) (1/(kg s) scale, see above); 0: derived
+    /// from `tau_est`.
     pub gamma_theta: f64,
+    /// Design time constant of the estimation loop (s), `adapt.tau`: the dominant root of
+    /// the linearized hover estimation loop is `-1/tau_est` when `gamma_theta` is derived.
+    pub tau_est: f64,
     /// Lower projection bound (N).
     pub theta_min: f64,
     /// Upper projection bound (N).
@@ -209,8 +223,10 @@ pub struct AdaptiveParams {
 }
 
 impl AdaptiveParams {
-    /// Default adaptation gain.
-    pub const GAMMA_THETA: f64 = 200.0;
+    /// Default adaptation gain: 0, derived from [`AdaptiveParams::TAU_EST`].
+    pub const GAMMA_THETA: f64 = 0.0;
+    /// Default design time constant of the estimation loop (s).
+    pub const TAU_EST: f64 = 1.0;
     /// Default `cmrac.l`.
     pub const CMRAC_L: f64 = 1.0;
     /// Default `pmrac.k_pr`.
@@ -222,6 +238,7 @@ impl AdaptiveParams {
     pub fn for_vehicle(mass: f64, g: f64) -> Self {
         AdaptiveParams {
             gamma_theta: Self::GAMMA_THETA,
+            tau_est: Self::TAU_EST,
             theta_min: 0.0,
             theta_max: mass * g,
             theta_init: 0.0,
@@ -392,6 +409,7 @@ impl PositionController {
         }
 
         let ad = &adaptive;
+        let mut gamma = ad.gamma_theta;
         let mut p_lyap = Matrix6::zeros();
         let mut projection = Projection::new(0.0, 0.0, 1.0);
         let mut theta_hat = 0.0;
@@ -481,7 +499,22 @@ impl PositionController {
                 .p;
             projection = Projection::new(ad.theta_min, ad.theta_max, ad.proj_epsilon);
             theta_hat = ad.theta_init;
+            if ad.gamma_theta == 0.0 {
+                gamma = gamma_for_time_constant(
+                    kind,
+                    mass,
+                    &gains,
+                    &ad.cmrac_l,
+                    &ad.pmrac_k_pr,
+                    &p_lyap,
+                    ad.tau_est,
+                )?;
+            }
         }
+        let adaptive = AdaptiveParams {
+            gamma_theta: gamma,
+            ..adaptive
+        };
 
         Ok(PositionController {
             kind,
@@ -544,7 +577,7 @@ impl PositionController {
         &self.gains
     }
 
-    /// The adaptive parameters.
+    /// The adaptive parameters, with the effective (possibly derived) `gamma_theta`.
     pub fn adaptive_params(&self) -> &AdaptiveParams {
         &self.adaptive
     }

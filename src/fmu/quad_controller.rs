@@ -144,6 +144,7 @@ pub struct ControllerVars {
     pub voltage_filter_tau: f64,
     pub charge_timeout: f64,
     pub thrust_max: f64,
+    pub adapt_tau: f64,
 }
 
 include!(concat!(env!("OUT_DIR"), "/QuadController_variables.rs"));
@@ -349,6 +350,7 @@ impl QuadController {
         gains.integral_limit = v.ki_limit;
         let adaptive = AdaptiveParams {
             gamma_theta: v.gamma_theta,
+            tau_est: v.adapt_tau,
             theta_min: v.theta_min,
             theta_max: v.theta_max,
             theta_init: v.theta_init,

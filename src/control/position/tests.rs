@@ -174,7 +174,7 @@ fn drop_run(kind: ControllerKind, h: f64) -> crate::control::harness::Trace {
 }
 
 #[test]
-fn sudden_drop_convergence_and_pmrac_vs_mrac() {
+fn sudden_drop_convergence_at_equal_estimation_bandwidth() {
     let h = 0.002;
     let mut figs = Vec::new();
     for kind in [
@@ -200,15 +200,12 @@ fn sudden_drop_convergence_and_pmrac_vs_mrac() {
         assert!(tr.max_abs_ez(8.0, 14.0) < 0.002);
         figs.push((kind, settle, peak, overshoot));
     }
-    let (_, _, _, os_mrac) = figs[0];
-    let (_, settle_pmrac, _, os_pmrac) = figs[2];
-    // PMRAC: no oscillation of the estimate, MRAC overshoots noticeably.
-    assert!(os_pmrac < 0.02, "PMRAC overshoot {os_pmrac}");
-    assert!(
-        os_mrac > 5.0 * os_pmrac.max(0.01),
-        "MRAC {os_mrac} vs PMRAC {os_pmrac}"
-    );
-    assert!(settle_pmrac < 2.0);
+    // Tuned to the same estimation time constant (1 s, docs/controllers.md), no law's
+    // estimate overshoots: MRAC's overshoot with a larger gain (19% at gamma = 200) came
+    // from its faster, less damped roots, not from the law.
+    for (kind, _, _, os) in &figs {
+        assert!(*os < 0.02, "{} overshoot {os}", kind.name());
+    }
     // PD for reference: sags by the predicted amount change.
     let tr = drop_run(ControllerKind::Pd, h);
     eprintln!("pd     drop: final e_z {:.4} m", tr.ez(tr.t.len() - 1));
