@@ -68,6 +68,7 @@ fn controller_description_start_values_are_the_control_and_mission_defaults() {
             a.pmrac_k_pr[0]
         ]
     );
+    assert_eq!(v.adapt_tau, a.tau_est);
     // theta_max defaults to m g, which the description writes rounded to its decimals.
     assert!((v.theta_max - a.theta_max).abs() < 1e-12 * a.theta_max);
     let att = quadfmu::control::attitude::AttitudeController::default();

@@ -149,9 +149,10 @@ pub struct ControllerVars {
 
 include!(concat!(env!("OUT_DIR"), "/QuadController_variables.rs"));
 
-/// What initialization builds from the parameters.
+/// What initialization builds from the parameters: the mission manager, the position and
+/// attitude controllers it drives, and the bookkeeping of the previous step.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct Loop {
+struct ControlStack {
     mission: MissionManager,
     position: PositionController,
     attitude: AttitudeController,
@@ -199,7 +200,7 @@ fn measured(v: &ControllerVars) -> [f64; 11] {
 pub struct QuadController {
     vars: ControllerVars,
     resource_dir: Option<PathBuf>,
-    inner: Option<Loop>,
+    inner: Option<ControlStack>,
     /// "No measurement yet" was logged.
     waiting_logged: bool,
 }
@@ -464,7 +465,7 @@ impl Model for QuadController {
         v.mission_status = mission.automaton().status().code();
         v.theta_hat = position.theta_hat();
         v.thrust_loss_est = position.thrust_loss_est();
-        self.inner = Some(Loop {
+        self.inner = Some(ControlStack {
             mission,
             position,
             attitude,
@@ -485,7 +486,7 @@ impl Model for QuadController {
     }
 
     fn validate_restored(&self) -> Result<(), ModelError> {
-        let Some(l) = &self.inner else {
+        let Some(stack) = &self.inner else {
             return Ok(());
         };
         // The checks of the initialization (without reading files again).
@@ -498,23 +499,23 @@ impl Model for QuadController {
         // The mission manager's copies agree with the variables: its parameters, its
         // trajectory (rebuilt unless it came from mission_file), and its calibration
         // passes the checks of a calibration file.
-        if l.mission.params() != &params {
+        if stack.mission.params() != &params {
             return Err(ModelError::new(
                 "the mission manager's parameters differ from what the variables say",
             ));
         }
-        if v.trajectory != 2 && l.mission.trajectory() != &self.trajectory()? {
+        if v.trajectory != 2 && stack.mission.trajectory() != &self.trajectory()? {
             return Err(ModelError::new(
                 "the mission manager's trajectory differs from what the variables say",
             ));
         }
-        let tr = l.mission.trajectory();
+        let tr = stack.mission.trajectory();
         if !(tr.length().is_finite() && tr.speed().is_finite()) {
             return Err(ModelError::new(
                 "the mission manager's trajectory has a non-finite length or speed",
             ));
         }
-        if let Some(th) = l.mission.threshold() {
+        if let Some(th) = stack.mission.threshold() {
             th.curve.validate().map_err(ModelError)?;
             if !(th.t_batt.is_finite() && th.t_batt > 0.0) {
                 return Err(ModelError(format!("T_batt is {}", th.t_batt)));
@@ -542,19 +543,19 @@ impl Model for QuadController {
         let vel = Vector3::new(v.vel_x, v.vel_y, v.vel_z);
         let (on_ground, yaw) = (v.on_ground, v.yaw_sp);
         let max_axis_error = v.adapt_max_axis_error;
-        let l = built(&mut self.inner)?;
-        let mi = MissionInputs {
+        let stack = built(&mut self.inner)?;
+        let mission_in = MissionInputs {
             p,
             v: vel,
-            thrust_loss_est: l.position.thrust_loss_est(),
+            thrust_loss_est: stack.position.thrust_loss_est(),
             on_ground,
             charge_complete: v.charge_complete,
             voltage: v.battery_voltage,
-            thrust_saturated: l.saturated,
+            thrust_saturated: stack.saturated,
         };
-        let mo = l.mission.step(&mi, h);
-        let a = &mo.automaton;
-        for tr in &a.transitions {
+        let mission_out = stack.mission.step(&mission_in, h);
+        let automaton = &mission_out.automaton;
+        for tr in &automaton.transitions {
             log.event(format!(
                 "t = {t:.3} s: mode {} -> {} ({:?}), t_gen = {:.2} s, thrust_loss_est = {:.3}, \
                  dT_M = {:.3}{}",
@@ -562,8 +563,8 @@ impl Model for QuadController {
                 tr.to.code(),
                 tr.reason,
                 tr.t_gen,
-                mi.thrust_loss_est,
-                mo.dt_m,
+                mission_in.thrust_loss_est,
+                mission_out.dt_m,
                 if tr.emergency {
                     ", emergency landing"
                 } else {
@@ -571,64 +572,66 @@ impl Model for QuadController {
                 }
             ));
         }
-        if a.reset_estimate {
-            l.position.reset_estimate();
+        if automaton.reset_estimate {
+            stack.position.reset_estimate();
             log.event(format!("t = {t:.3} s: battery recharged, estimate reset"));
         }
-        let armed = a.armed;
-        if armed && !l.was_armed {
-            l.position.reset_states(&p, &vel);
-            l.q_d_prev = None;
+        let armed = automaton.armed;
+        if armed && !stack.was_armed {
+            stack.position.reset_states(&p, &vel);
+            stack.q_d_prev = None;
         }
-        l.was_armed = armed;
-        let sp = mo.setpoint;
+        stack.was_armed = armed;
+        let sp = mission_out.setpoint;
         let (thrust, omega, q_d) = if armed {
             // The estimator's model (thrust lost along the commanded axis) holds only while
             // the attitude follows its setpoint (R ~ R_d, the paper's assumption): during a
             // fast tilt the thrust-axis error would be learned as lost thrust, so the law
             // pauses while the axis is off by more than adapt.max_axis_error.
-            let axis_error = l
+            let axis_error = stack
                 .q_d_prev
                 .as_ref()
                 .and_then(|qd| thrust_axis_error(&q, qd))
                 .unwrap_or(0.0);
-            let adapt = !a.freeze_adaptation && !on_ground && axis_error <= max_axis_error;
-            let po = l.position.update(&p, &vel, &sp.p, &sp.v, &sp.a, h, adapt);
-            let q_d = desired_attitude(&po.thrust_dir, yaw);
-            let ff = match &l.q_d_prev {
+            let adapt = !automaton.freeze_adaptation && !on_ground && axis_error <= max_axis_error;
+            let position_out = stack
+                .position
+                .update(&p, &vel, &sp.p, &sp.v, &sp.a, h, adapt);
+            let q_d = desired_attitude(&position_out.thrust_dir, yaw);
+            let ff = match &stack.q_d_prev {
                 Some(prev) => desired_rate_feedforward(prev, &q_d, h),
                 None => Vector3::zeros(),
             };
-            let rc = l.attitude.rate_command(&q, q_d.quaternion(), &ff);
-            l.q_d_prev = Some(q_d);
-            if po.saturated && !l.saturated {
+            let rate_cmd = stack.attitude.rate_command(&q, q_d.quaternion(), &ff);
+            stack.q_d_prev = Some(q_d);
+            if position_out.saturated && !stack.saturated {
                 log.warning(format!(
                     "t = {t:.3} s: the thrust command is limited to thrust_max = {} N; \
                      adaptation frozen while it is",
-                    l.position.thrust_max()
+                    stack.position.thrust_max()
                 ));
             }
-            l.saturated = po.saturated;
-            (po.thrust, rc.omega, q_d)
+            stack.saturated = position_out.saturated;
+            (position_out.thrust, rate_cmd.omega, q_d)
         } else {
-            l.saturated = false;
+            stack.saturated = false;
             (0.0, Vector3::zeros(), UnitQuaternion::identity())
         };
         let now = measured(v);
         let same = now
             .iter()
-            .zip(&l.last_inputs)
+            .zip(&stack.last_inputs)
             .all(|(a, b)| a.to_bits() == b.to_bits());
-        l.last_inputs = now;
+        stack.last_inputs = now;
         if armed && thrust > 0.0 && same {
-            l.unchanged_for += h;
-            l.unchanged_steps = l.unchanged_steps.saturating_add(1);
+            stack.unchanged_for += h;
+            stack.unchanged_steps = stack.unchanged_steps.saturating_add(1);
         } else {
-            (l.unchanged_for, l.unchanged_steps) = (0.0, 0);
+            (stack.unchanged_for, stack.unchanged_steps) = (0.0, 0);
         }
-        if l.unchanged_for >= NO_PLANT_AFTER
-            && l.unchanged_steps >= NO_PLANT_STEPS
-            && !l.no_plant_warned
+        if stack.unchanged_for >= NO_PLANT_AFTER
+            && stack.unchanged_steps >= NO_PLANT_STEPS
+            && !stack.no_plant_warned
         {
             log.warning_to_master(format!(
                 "t = {t:.3} s: armed and commanding {thrust:.1} N for {NO_PLANT_AFTER} s, \
@@ -636,30 +639,30 @@ impl Model for QuadController {
                  changed: no plant connected? The commands go nowhere; connect the plant's \
                  outputs to the inputs of the same names"
             ));
-            l.no_plant_warned = true;
+            stack.no_plant_warned = true;
         }
-        let (theta, est) = (l.position.theta_hat(), l.position.thrust_loss_est());
+        let (theta, est) = (stack.position.theta_hat(), stack.position.thrust_loss_est());
         let v = &mut self.vars;
         v.thrust_cmd = thrust;
         (v.omega_cmd_x, v.omega_cmd_y, v.omega_cmd_z) = (omega.x, omega.y, omega.z);
         v.armed = armed;
         let qd = q_d.quaternion();
         (v.att_sp_w, v.att_sp_x, v.att_sp_y, v.att_sp_z) = (qd.w, qd.i, qd.j, qd.k);
-        v.mode = a.mode.code();
-        v.emergency = a.emergency;
+        v.mode = automaton.mode.code();
+        v.emergency = automaton.emergency;
         // The t_gen this step's reference was sampled at: ref.pos = p_r(t_gen) exactly.
-        v.t_gen = a.t_gen;
+        v.t_gen = automaton.t_gen;
         v.theta_hat = theta;
         v.thrust_loss_est = est;
-        v.dT_M = mo.dt_m;
+        v.dT_M = mission_out.dt_m;
         (v.sp_pos_x, v.sp_pos_y, v.sp_pos_z) = (sp.p.x, sp.p.y, sp.p.z);
         (v.sp_vel_x, v.sp_vel_y, v.sp_vel_z) = (sp.v.x, sp.v.y, sp.v.z);
         (v.sp_acc_x, v.sp_acc_y, v.sp_acc_z) = (sp.a.x, sp.a.y, sp.a.z);
-        let r = mo.reference.p;
+        let r = mission_out.reference.p;
         (v.ref_pos_x, v.ref_pos_y, v.ref_pos_z) = (r.x, r.y, r.z);
-        v.tracking_error = mo.tracking_error;
-        v.mission_status = a.mission_status.code();
-        v.return_count = i32::try_from(a.return_count).unwrap_or(i32::MAX);
+        v.tracking_error = mission_out.tracking_error;
+        v.mission_status = automaton.mission_status.code();
+        v.return_count = i32::try_from(automaton.return_count).unwrap_or(i32::MAX);
         Ok(())
     }
 }
