@@ -4,6 +4,7 @@
     quadsim campaign grid|random  many missions on Dask (quadsim.campaign)
     quadsim calibrate [options]   the endurance-test calibration (quadsim.calibration)
     quadsim bench [options]       what the masters cost (quadsim.bench)
+    quadsim compare [options]     PD, MRAC, CMRAC, PMRAC on the same runs (quadsim.compare)
 
 Each subcommand hands the rest of the command line to its module's ``main``, so
 ``quadsim demo --help`` is ``python -m quadsim.demo --help``.
@@ -22,6 +23,8 @@ COMMANDS = {
     "campaign": ("quadsim.campaign", "many missions over a grid or random draws, on Dask"),
     "calibrate": ("quadsim.calibration", "endurance test and fit of the return threshold"),
     "bench": ("quadsim.bench", "what the masters cost (updates BENCHMARKS.md)"),
+    "compare": ("quadsim.compare", "PD, MRAC, CMRAC and PMRAC on the same runs: table and "
+                "figures"),
 }
 
 

@@ -258,7 +258,8 @@ def metrics(run: Run) -> dict:
     out = dict(scenario=run.scenario, controller=run.name,
                peak_pos=float(e[w].max()),
                rms_pos=float(np.sqrt(np.mean(e[w] ** 2))),
-               settle=settle_time(t, e, POS_BAND, run.t0),
+               settle=(settle_time(t, e, POS_BAND, run.t0)
+                       if run.scenario in ("drop", "gust") else math.nan),
                crashed=bool(np.any(r["plant.crashed"])))
     if run.code not in ADAPTIVE:
         out.update(est_overshoot=math.nan, est_settle=math.nan, est_rms=math.nan,
