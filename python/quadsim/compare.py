@@ -242,11 +242,12 @@ def metrics(run: Run) -> dict:
     disturbance time.
 
     - ``peak_pos``: max |p - p_r| (m);
-    - ``settle``: time until |p - p_r| < 1 cm for good (s);
+    - ``settle``: time until |p - p_r| < 1 cm for good (s; drop and gust only);
     - ``est_overshoot``: how far the estimate goes past the true loss in the direction of
       the change, as a fraction of the change (drop, gust: the step of the true loss; the
       gust changes no loss, so there it is the largest false loss, as a loss fraction);
-    - ``est_settle``: time until |thrust_loss_est - thrust_loss| < 0.01 for good (s);
+    - ``est_settle``: time until |thrust_loss_est - thrust_loss| < 0.01 for good (s; not
+      for the battery cycle, whose loss keeps moving);
     - ``est_rms``, ``est_max``: RMS and max |thrust_loss_est - thrust_loss| after the
       disturbance (after ``est_settle`` is not excluded: the whole window counts).
     """
@@ -273,7 +274,9 @@ def metrics(run: Run) -> dict:
         out["est_overshoot"] = float(np.max(np.abs(err[w])))
     else:
         out["est_overshoot"] = math.nan
-    out["est_settle"] = settle_time(t, err, EST_BAND, run.t0)
+    # A settling time exists where the truth stops moving: not in the battery cycle.
+    out["est_settle"] = (settle_time(t, err, EST_BAND, run.t0)
+                         if run.scenario != "battery" else math.nan)
     out["est_rms"] = float(np.sqrt(np.mean(err[w] ** 2)))
     out["est_max"] = float(np.max(np.abs(err[w])))
     return out
@@ -338,17 +341,19 @@ def figure(runs: list[Run], scenario: str, path: Path) -> None:
 
     sel = [r for r in runs if r.scenario == scenario]
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    lo = -5.0 if scenario in ("drop", "gust") else -2.0
     for run in sel:
         t = run.r["time"] - run.t0
-        ax1.plot(t, position_error(run.r) * 1e3, color=COLORS[run.name], label=run.name)
+        w = t >= lo
+        ax1.plot(t[w], position_error(run.r)[w] * 1e3, color=COLORS[run.name],
+                 label=run.name)
         if run.code in ADAPTIVE:
-            ax2.plot(t, run.r["controller.thrust_loss_est"], color=COLORS[run.name],
+            ax2.plot(t[w], run.r["controller.thrust_loss_est"][w], color=COLORS[run.name],
                      label=f"{run.name} estimate")
     truth = sel[0].r
-    ax2.plot(truth["time"] - sel[0].t0, truth["plant.thrust_loss"], "k--", lw=1,
-             label="true loss")
-    lo = -5.0 if scenario in ("drop", "gust") else -2.0
-    ax1.set_xlim(lo, (truth["time"][-1] - sel[0].t0))
+    t = truth["time"] - sel[0].t0
+    ax2.plot(t[t >= lo], truth["plant.thrust_loss"][t >= lo], "k--", lw=1, label="true loss")
+    ax1.set_xlim(lo, t[-1])
     ax1.set_ylabel("|p - p_r| (mm)")
     ax1.set_title(f"Hover, {TITLES[scenario]}: position error")
     ax1.legend(loc="upper right")

@@ -95,18 +95,18 @@ pub type Matrix6x15 = SMatrix<f64, 6, 15>;
 /// | xy | 16.0 | 10.0 | 4.0 | sqrt(kp/m) = 4.47 rad/s | kv/(2 sqrt(kp m)) = 1.40 |
 /// | z | 10.0 | 5.0 | 4.0 | 3.54 rad/s | 0.88 |
 ///
-/// The horizontal loop is stiffer than the vertical one for the mission's sake: entering
-/// tracking within R_m = 0.07 m of a reference that starts at v_traj = 0.5 m/s, the
-/// vehicle must reach the reference speed before the error grows past R_t = 0.13 m. With
-/// kp.xy = 6, kv.xy = 4 the error peaked at 0.130 m and fell back to the approach mode at
-/// nearly every resume; with 10, 6 at two of three resumes on the lawnmower; with 16, 10
-/// (overdamped, so the velocity follows the setpoint within about 0.1 s) at none. The
-/// attitude gain is raised with it (att.k = 12 1/s) to keep the attitude loop about three
-/// times faster than the position loop.
+/// The horizontal loop is stiffer than the vertical one for the mission's sake
+/// (docs/controllers.md, section 2): entering tracking within R_m = 0.07 m of a reference
+/// that starts at v_traj = 0.5 m/s, the error must stay below R_t = 0.13 m. The excursion
+/// of `m s^2 + kv s + kp` after a velocity step of 0.5 m/s is 0.032 m with 16, 10 (poles
+/// -1.88 and -10.6 1/s), so R_m + 0.032 = 0.102 m < R_t; with kp.xy = 6, kv.xy = 4 it is
+/// 0.071 m (0.141 m > R_t: the vehicle fell back to the approach at nearly every resume).
 ///
-/// Well damped, several times faster horizontally than the setpoint generator
-/// (`K_eps` = 0.5 1/s) and about 3 times slower than the attitude loop (12 1/s), so the
-/// time-scale separation the paper assumes holds. With a ZOH at `h = 10 ms`, `w_n h < 0.04`:
+/// Time-scale separation: the horizontal loop crosses over at 12.6 rad/s, so the attitude
+/// loop (att.k = 12 1/s) is not several times faster: it costs the horizontal loop 42 deg
+/// of its 83 deg phase margin. Vertically the estimate's dominant root (-1 1/s with the
+/// derived adaptive gain) is 3.1 times slower than the loop's poles (-3.13 +- 1.65i). With
+/// a ZOH at `h = 10 ms`, `w_n h < 0.04`:
 /// the sampled loop is practically the continuous one. PD sag in hover at thrust
 /// effectiveness `lambda`: `e_z = m g (1/lambda - 1) / kp.z` = 0.196 m at `lambda = 0.8`
 /// (the altitude the adaptive laws recover). PID: `m s^3 + kv s^2 + kp s + ki` is Hurwitz
@@ -417,7 +417,10 @@ impl PositionController {
             if !(ad.gamma_theta.is_finite() && ad.gamma_theta >= 0.0) {
                 return Err(invalid(
                     "gamma_theta",
-                    format!("{} must be finite and >= 0", ad.gamma_theta),
+                    format!(
+                        "{} must be finite and >= 0 (0: derived from adapt.tau)",
+                        ad.gamma_theta
+                    ),
                 ));
             }
             let mg = mass * g;
@@ -464,7 +467,11 @@ impl PositionController {
             let (a_lyap, name) = match kind {
                 ControllerKind::Mrac => (a_ref, "kp/kv (A_ref)"),
                 ControllerKind::Cmrac => {
-                    if ad.cmrac_l.iter().any(|l| !(l.is_finite() && *l >= 0.0)) {
+                    if ad
+                        .cmrac_l
+                        .iter()
+                        .any(|gain| !(gain.is_finite() && *gain >= 0.0))
+                    {
                         return Err(invalid(
                             "cmrac.l",
                             format!(
@@ -800,16 +807,17 @@ impl PositionController {
                 return (d.ad, d.bd);
             }
         }
-        let l = if self.kind == ControllerKind::Cmrac {
+        // L of eq. (29): the output injection (zero for MRAC).
+        let injection = if self.kind == ControllerKind::Cmrac {
             Matrix6::from_diagonal(&self.adaptive.cmrac_l)
         } else {
             Matrix6::zeros()
         };
-        let f = self.a_ref - l;
+        let f = self.a_ref - injection;
         let mut aug = DMatrix::<f64>::zeros(21, 21);
         aug.view_mut((0, 0), (6, 6)).copy_from(&(f * h));
         aug.view_mut((0, 6), (6, 9)).copy_from(&(self.b_ref * h));
-        aug.view_mut((0, 15), (6, 6)).copy_from(&(l * h));
+        aug.view_mut((0, 15), (6, 6)).copy_from(&(injection * h));
         let ex = aug.exp();
         let ad: Matrix6<f64> = ex
             .view((0, 0), (6, 6))

@@ -108,8 +108,13 @@ def pmrac_settle_prediction(step_n: float, band_n: float) -> float:
     error y and the estimation error dTheta obey dy/dt = -k_pr y - dTheta/m,
     d dTheta/dt = c y with c = gamma q_v / (2 k_pr m), so
     dTheta'' + k_pr dTheta' + (c/m) dTheta = 0, dTheta(0) = -step, dTheta'(0) = 0 (y = 0
-    before the step). Independent of the PD loop."""
+    before the step). Independent of the PD loop. ``gamma_theta = 0`` (the default) is the
+    derived gain gamma = 2 k_pr m^2 sigma (k_pr - sigma) / q_v, sigma = 1 / adapt.tau
+    (docs/controllers.md), for which c / m = sigma (k_pr - sigma)."""
     k, gamma = CTRL["pmrac.k_pr"], CTRL["gamma_theta"]
+    if gamma == 0.0:
+        sigma = 1.0 / CTRL["adapt.tau"]
+        gamma = 2.0 * k * M * M * sigma * (k - sigma) / Q_V
     c = gamma * Q_V / (2.0 * k * M)
     disc = k * k - 4.0 * c / M
     assert disc > 0, "the default estimation loop is overdamped"
@@ -260,8 +265,9 @@ def test_adaptive_laws_hold_altitude_through_the_battery_life(life_runs, code):
     ~0.10); then the battery drains 4x faster (``battery.discharge_factor = 4``, tunable)
     through the near-linear part: the loss versus SOE is the same, only time is compressed
     (20% at ~191 s instead of ~585 s). A faster ramp can only increase the adaptation lag
-    (PMRAC: dTheta = 2 m^2 k_pr^2 / (gamma q_v) * dTheta/dt = 0.64 s * dTheta/dt), so the
-    errors measured in that part bound the nominal ones."""
+    (PMRAC: dTheta = 2 m^2 k_pr^2 / (gamma q_v) * dTheta/dt = 1.11 s * dTheta/dt with the
+    derived gain, docs/controllers.md), so the errors measured in that part bound the
+    nominal ones."""
     life = life_runs(code)
     _check_life_run(life)
     w = life.window
@@ -489,11 +495,12 @@ def test_every_adaptive_law_limits_the_altitude_loss_of_a_sudden_drop(transients
 
 
 def test_transient_table_pmrac_against_mrac_and_cmrac(transients):
-    """Transient figures per law. Asserted, because it is what the loop does: PMRAC (and
-    CMRAC) have no overshoot of theta_hat (< 1% of the step) where MRAC overshoots by more
-    than 5%, after the take-off and after the drop; so the issue's "less oscillation of
-    theta_hat than MRAC" holds. PMRAC's peak errors are not smaller than MRAC's: reported,
-    not asserted."""
+    """Transient figures per law. Asserted, because it is what the loop does: tuned to the
+    same dominant estimation time constant (docs/controllers.md), no law overshoots with
+    theta_hat (< 1% of the step), after the take-off and after the drop. (With one gain of
+    200 for all, MRAC's estimation loop was faster and less damped than PMRAC's and
+    overshot by 19%: that was the tuning, not the law.) The peak errors are reported, not
+    asserted here; tests/python/test_controller_comparison.py compares them."""
     figs = {c: transients(c).fig for c in NAMES}
     print("\n\nTransients (hover, battery.soe_init = 0.9; take-off with ~10% loss present; "
           f"drop of {DROP:.0%} effectiveness at {TR_T_DROP:.0f} s via {DROP_VIA})")
@@ -508,10 +515,8 @@ def test_transient_table_pmrac_against_mrac_and_cmrac(transients):
               f"{f['drop_peak_ref'] * 1e3:15.1f} mm {f['drop_peak_sp'] * 1e3:8.1f} mm {os_dr} "
               f"{fmt(f['drop_settle']):>5s} s {fmt(f['drop_recover']):>7s} s")
     for key in ("to_overshoot", "drop_overshoot"):
-        assert figs[4][key] < 0.01
-        assert figs[3][key] < 0.01
-        assert figs[2][key] > 0.05
-        assert figs[4][key] < figs[2][key]
+        for c in ADAPTIVE:
+            assert figs[c][key] < 0.01, (NAMES[c], key)
     for c in ADAPTIVE:
         assert math.isfinite(figs[c]["to_settle"]) and math.isfinite(figs[c]["drop_settle"])
         assert not np.any(transients(c).b["plant.crashed"])

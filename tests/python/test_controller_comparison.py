@@ -143,3 +143,17 @@ def test_gust_profile_is_the_one_minus_cosine_shape():
     # Drag opposes nothing but follows the wind: a wind from the other side pushes back.
     back = cmp.Gust(speed=(-2.0, 0.0, -1.0)).force(3.5, 0.0)
     assert back[0] < 0.0 and back[2] < 0.0 and back[1] == 0.0
+
+
+def test_quadsim_has_the_compare_subcommand(tmp_path, capsys):
+    from quadsim import cli
+
+    with pytest.raises(SystemExit) as e:
+        cli.main(["compare", "--help"])
+    assert e.value.code == 0
+    assert "--scenario" in capsys.readouterr().out
+    # An existing result is not overwritten without --force (nothing is flown).
+    (tmp_path / "comparison.md").write_text("x")
+    assert cli.main(["compare", "--out", str(tmp_path), "--scenario", "drop"]) != 0
+    assert "--force" in capsys.readouterr().err
+    assert (tmp_path / "comparison.md").read_text() == "x"
