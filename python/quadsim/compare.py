@@ -10,6 +10,10 @@ h = 2 ms, Gauss-Seidel) through four disturbances and writes into ``--out``
   position error, the settling time, the estimate's overshoot and its error;
 - ``compare_<scenario>.png``: position error and estimate against the truth over time.
 
+``--gate`` measures instead whether the adaptation gate ``adapt.max_axis_error`` is still
+needed: the far lawnmower for 150 s with and without it, for several attitude gains and
+rate limits (``gate.md``).
+
 The adaptive laws run with their default gains: ``gamma_theta = 0`` derives each law's gain
 for the same dominant estimation time constant ``adapt.tau`` = 1 s (src/control/tuning.rs),
 with the same position gains.
@@ -386,6 +390,51 @@ def write(runs, rows, out: Path) -> list[Path]:
     return files
 
 
+# --------------------------------------------------------------------------------------
+# Is the adaptation gate needed?
+# --------------------------------------------------------------------------------------
+
+#: (controller code, att.k, omega_max, adapt.max_axis_error) of the gate measurement.
+GATE_CASES = [(c, 12.0, 3.5, gate) for c in ADAPTIVE for gate in (0.05, 10.0)] + [
+    (4, 24.0, 3.5, 10.0), (4, 36.0, 3.5, 10.0), (4, 12.0, 10.0, 10.0), (4, 24.0, 10.0, 10.0)]
+GATE_RECORD = ["plant.thrust_loss", "plant.crashed", "controller.thrust_loss_est",
+               "controller.mode", "controller.tracking_error"]
+
+
+def gate_run(code: int, att_k: float, omega_max: float, gate: float,
+             t_end: float = 150.0) -> dict:
+    """The far lawnmower (:mod:`quadsim.scenarios`, soe_init 0.9) with the given attitude
+    gain, rate limit and adaptation gate (10 rad: no gate); the estimate error after take-off
+    (t > 5 s) and whether the plant crashed."""
+    from .scenarios import area_parameters
+
+    with CoSimulation(
+            {"controller": fmu_path("QuadController"), "plant": fmu_path("QuadPlant")},
+            parameters={"controller": {"controller": code, "trajectory": 1, "att.k": att_k,
+                                       "omega_max": omega_max,
+                                       "adapt.max_axis_error": gate,
+                                       **area_parameters(1, "far")},
+                        "plant": {"battery.soe_init": SOE_INIT}},
+            order=["controller", "plant"]) as sim:
+        r = sim.run(t_end, H, GATE_RECORD, every=5)
+    t = r["time"]
+    err = np.abs(r["controller.thrust_loss_est"] - r["plant.thrust_loss"])[t > 5.0]
+    crashed = np.nonzero(r["plant.crashed"])[0]
+    return dict(controller=CONTROLLERS[code], att_k=att_k, omega_max=omega_max, gate=gate,
+                est_max=float(err.max()), est_p95=float(np.percentile(err, 95)),
+                crash_time=float(t[crashed[0]]) if len(crashed) else math.nan)
+
+
+def gate_table(rows: list[dict]) -> str:
+    lines = ["| controller | att.k (1/s) | omega_max (rad/s) | adapt.max_axis_error (rad) | "
+             "max est. error | 95th pct | crash at (s) |", "|---|---|---|---|---|---|---|"]
+    for g in rows:
+        crash = "-" if math.isnan(g["crash_time"]) else f"{g['crash_time']:.1f}"
+        lines.append(f"| {g['controller']} | {g['att_k']:g} | {g['omega_max']:g} | "
+                     f"{g['gate']:g} | {g['est_max']:.4f} | {g['est_p95']:.4f} | {crash} |")
+    return "\n".join(lines) + "\n"
+
+
 def output_files(scenarios) -> list[str]:
     return ["comparison.csv", "comparison.md"] + [f"compare_{s}.png" for s in scenarios]
 
@@ -400,7 +449,19 @@ def main(argv=None, prog="quadsim compare") -> int:
                     help="the shorter runs of the tests (tests/python/"
                          "test_controller_comparison.py)")
     ap.add_argument("--force", action="store_true", help="overwrite an existing result")
+    ap.add_argument("--gate", action="store_true",
+                    help="instead: is the adaptation gate needed? The far lawnmower with and "
+                         "without adapt.max_axis_error (writes gate.md)")
     a = ap.parse_args(argv)
+    if a.gate:
+        try:
+            claim_folder(a.out, ["gate.md"], a.force)
+            text = gate_table([gate_run(*case) for case in GATE_CASES])
+        except Exception as e:  # noqa: BLE001
+            return fail(prog, str(e), 1)
+        (a.out / "gate.md").write_text(text)
+        print(f"wrote {a.out / 'gate.md'}\n{text}")
+        return 0
     scenarios = tuple(a.scenario or SCENARIOS)
     try:
         claim_folder(a.out, output_files(scenarios), a.force)

@@ -157,3 +157,16 @@ def test_quadsim_has_the_compare_subcommand(tmp_path, capsys):
     assert cli.main(["compare", "--out", str(tmp_path), "--scenario", "drop"]) != 0
     assert "--force" in capsys.readouterr().err
     assert (tmp_path / "comparison.md").read_text() == "x"
+
+
+def test_the_adaptation_gate_is_still_needed():
+    """docs/controllers.md, "The adaptation gate": on the far lawnmower PMRAC without the
+    gate learns the tilt at the start of the approach (the vehicle at the rate limit
+    omega_max) as lost thrust, 0.125 at 6.1 s, and the vehicle comes down; with the gate
+    the estimate stays within 0.01. The first 10 s show it; a faster attitude gain alone
+    (36 1/s) does not remove it."""
+    gated = cmp.gate_run(4, 12.0, 3.5, 0.05, t_end=10.0)
+    free = cmp.gate_run(4, 12.0, 3.5, 10.0, t_end=10.0)
+    fast = cmp.gate_run(4, 36.0, 3.5, 10.0, t_end=10.0)
+    assert gated["est_max"] < 0.01 and math.isnan(gated["crash_time"])
+    assert free["est_max"] > 0.05 and fast["est_max"] > 0.05
