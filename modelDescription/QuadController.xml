@@ -522,7 +522,7 @@
     </ScalarVariable>
     <!-- 98 -->
     <ScalarVariable name="return_policy" valueReference="98" causality="parameter" variability="fixed"
-      description="Return decision: 0 thrust_loss estimate (the paper), 1 loaded voltage (PX4-like)">
+      description="Return decision: 0 thrust_loss (the estimate against the threshold of eq. 44: the paper), 1 voltage (the loaded voltage: PX4-like)">
       <Integer min="0" max="1" start="0"/>
     </ScalarVariable>
     <!-- 99 -->

@@ -140,72 +140,30 @@ pub use projection::Projection;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
-/// Which position controller runs. The integer codes are part of the FMU interface
-/// (`controller` parameter): pd = 0, pid = 1, mrac = 2, cmrac = 3, pmrac = 4.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
-pub enum ControllerKind {
-    /// Baseline PD, eq. (17).
-    Pd,
-    /// PD plus integral with anti-windup: the "typical autopilot" comparison.
-    Pid,
-    /// PD + MRAC, eqs. (23)-(28).
-    Mrac,
-    /// PD + closed-loop MRAC, eqs. (29)-(30).
-    Cmrac,
-    /// PD + predictor-based MRAC, eqs. (31)-(35). The default (the paper's best).
-    #[default]
-    Pmrac,
+quad_core::code_table! {
+    /// Which position controller runs: the `controller` parameter.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    pub enum ControllerKind ("controller") {
+        /// Baseline PD, eq. (17).
+        Pd = 0 => "pd",
+        /// PD plus integral with anti-windup: the "typical autopilot" comparison.
+        Pid = 1 => "pid",
+        /// PD + MRAC, eqs. (23)-(28).
+        Mrac = 2 => "mrac",
+        /// PD + closed-loop MRAC, eqs. (29)-(30).
+        Cmrac = 3 => "cmrac",
+        /// PD + predictor-based MRAC, eqs. (31)-(35). The default (the paper's best).
+        Pmrac = 4 => "pmrac",
+    }
+}
+
+impl Default for ControllerKind {
+    fn default() -> Self {
+        ControllerKind::Pmrac
+    }
 }
 
 impl ControllerKind {
-    /// All kinds, in code order.
-    pub const ALL: [ControllerKind; 5] = [
-        ControllerKind::Pd,
-        ControllerKind::Pid,
-        ControllerKind::Mrac,
-        ControllerKind::Cmrac,
-        ControllerKind::Pmrac,
-    ];
-
-    /// The kind for an interface code (pd = 0, pid = 1, mrac = 2, cmrac = 3, pmrac = 4).
-    pub fn from_code(code: i32) -> Result<Self, ControlError> {
-        match code {
-            0 => Ok(ControllerKind::Pd),
-            1 => Ok(ControllerKind::Pid),
-            2 => Ok(ControllerKind::Mrac),
-            3 => Ok(ControllerKind::Cmrac),
-            4 => Ok(ControllerKind::Pmrac),
-            _ => Err(ControlError::InvalidParameter {
-                name: "controller".into(),
-                reason: format!(
-                    "unknown code {code} (pd = 0, pid = 1, mrac = 2, cmrac = 3, pmrac = 4)"
-                ),
-            }),
-        }
-    }
-
-    /// The interface code of this kind.
-    pub fn code(self) -> i32 {
-        match self {
-            ControllerKind::Pd => 0,
-            ControllerKind::Pid => 1,
-            ControllerKind::Mrac => 2,
-            ControllerKind::Cmrac => 3,
-            ControllerKind::Pmrac => 4,
-        }
-    }
-
-    /// Lower-case name as in the interface (`pd`, `pid`, `mrac`, `cmrac`, `pmrac`).
-    pub fn name(self) -> &'static str {
-        match self {
-            ControllerKind::Pd => "pd",
-            ControllerKind::Pid => "pid",
-            ControllerKind::Mrac => "mrac",
-            ControllerKind::Cmrac => "cmrac",
-            ControllerKind::Pmrac => "pmrac",
-        }
-    }
-
     /// True for MRAC, CMRAC and PMRAC (the kinds that estimate the thrust loss).
     pub fn is_adaptive(self) -> bool {
         matches!(

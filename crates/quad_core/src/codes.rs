@@ -16,7 +16,7 @@
 //! }
 //! assert_eq!(Policy::from_code(1), Ok(Policy::Voltage));
 //! assert_eq!(Policy::Voltage.code(), 1);
-//! assert_eq!(Policy::ThrustLoss.label(), "thrust_loss");
+//! assert_eq!(Policy::ThrustLoss.name(), "thrust_loss");
 //! let e = Policy::from_code(7).unwrap_err().to_string();
 //! assert_eq!(e, "return_policy must be one of 0 (thrust_loss), 1 (voltage), got 7");
 //! ```
@@ -66,8 +66,8 @@ impl std::error::Error for UnknownCode {}
 
 /// Declares an enumeration of integer codes: the enum (with the attributes given, e.g.
 /// derives), and `VARIABLE` (the public name), `TABLE` ([`CodeEntry`]s in declaration
-/// order, the meaning from each variant's doc comment), `ALL`, `code`, `label`, `meaning`
-/// and `from_code` (an [`UnknownCode`] error naming the variable and the valid codes).
+/// order, the meaning from each variant's doc comment), `ALL`, `code`, `name` (the label),
+/// `meaning` and `from_code` (an [`UnknownCode`] error naming the variable and the valid codes).
 #[macro_export]
 macro_rules! code_table {
     (
@@ -98,7 +98,7 @@ macro_rules! code_table {
                 }, )+
             ];
             /// Every value, in declaration order.
-            pub const ALL: &'static [$name] = &[ $( $name::$variant, )+ ];
+            pub const ALL: [$name; Self::TABLE.len()] = [ $( $name::$variant, )+ ];
 
             /// The integer code of the value.
             pub fn code(self) -> i32 {
@@ -106,7 +106,7 @@ macro_rules! code_table {
             }
 
             /// The label the model description gives the value.
-            pub fn label(self) -> &'static str {
+            pub fn name(self) -> &'static str {
                 match self { $( $name::$variant => $label, )+ }
             }
 
@@ -130,10 +130,30 @@ macro_rules! code_table {
     };
 }
 
+/// The items of a list separated by `", "` outside parentheses.
+fn top_level_items(list: &str) -> Vec<&str> {
+    let (mut items, mut depth, mut start) = (Vec::new(), 0i32, 0);
+    let bytes = list.as_bytes();
+    for (i, &b) in bytes.iter().enumerate() {
+        match b {
+            b'(' => depth += 1,
+            b')' => depth -= 1,
+            b',' if depth == 0 && bytes.get(i + 1) == Some(&b' ') => {
+                items.push(&list[start..i]);
+                start = i + 2;
+            }
+            _ => {}
+        }
+    }
+    items.push(&list[start..]);
+    items
+}
+
 /// Checks a variable's description against its code table: after the first `": "`, the
-/// description lists, separated by `", "`, exactly the table's values in its order, each
-/// as `<code> <label>` optionally followed by more words (`"0 circle, 1 lawnmower, 2
-/// waypoints (mission_file)"`). The error says what differs.
+/// description lists, separated by `", "` (outside parentheses), exactly the table's
+/// values in its order, each as `<code> <label>` optionally followed by more words
+/// (`"0 circle, 1 lawnmower, 2 waypoints (mission_file, a JSON file)"`). The error says
+/// what differs.
 pub fn check_description(
     variable: &str,
     description: &str,
@@ -143,7 +163,7 @@ pub fn check_description(
         .split_once(": ")
         .map(|(_, l)| l)
         .ok_or_else(|| format!("{variable}: description '{description}' has no ': ' list"))?;
-    let items: Vec<&str> = list.split(", ").collect();
+    let items = top_level_items(list);
     if items.len() != table.len() {
         return Err(format!(
             "{variable}: the description lists {} values ('{list}'), the code table {}",
@@ -183,7 +203,7 @@ mod tests {
 
     #[test]
     fn conversions_both_ways_for_every_value() {
-        for &s in Shape::ALL {
+        for s in Shape::ALL {
             assert_eq!(Shape::from_code(s.code()), Ok(s));
         }
         assert_eq!(Shape::Start.code(), -1);
@@ -198,7 +218,7 @@ mod tests {
 
     #[test]
     fn descriptions_are_held_to_the_table() {
-        let ok = "Shape: 0 circle, 1 lawnmower (lanes), -1 start";
+        let ok = "Shape: 0 circle, 1 lawnmower (lanes, back and forth), -1 start";
         assert_eq!(check_description("shape", ok, Shape::TABLE), Ok(()));
         for (bad, want) in [
             ("Shape: 0 circle, 1 lawnmower", "lists 2 values"),

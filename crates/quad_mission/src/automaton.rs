@@ -112,49 +112,26 @@ use super::trajectory::RefPoint;
 
 type V3 = Vector3<f64>;
 
-/// The modes q of the automaton.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum Mode {
-    /// q = -1.
-    TakeOff,
-    /// q = 0.
-    Approach,
-    /// q = 1.
-    Tracking,
-    /// q = 2.
-    LandingApproach,
-    /// q = 3.
-    Landing,
-    /// q = 4.
-    Disarm,
+quad_core::code_table! {
+    /// The modes q of the automaton: the `mode` output (q itself).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+    pub enum Mode ("mode") {
+        /// q = -1: climb from the pad to the trajectory's height.
+        TakeOff = -1 => "take-off",
+        /// q = 0: fly to the trajectory's point at the generalized time.
+        Approach = 0 => "trajectory approach",
+        /// q = 1: follow the trajectory, the generalized time running.
+        Tracking = 1 => "tracking",
+        /// q = 2: fly to the point above the pad (or above the landing spot).
+        LandingApproach = 2 => "landing approach",
+        /// q = 3: descend to the ground.
+        Landing = 3 => "landing",
+        /// q = 4: motors off on the ground (recharging on the pad).
+        Disarm = 4 => "disarm",
+    }
 }
 
 impl Mode {
-    /// The paper's number q.
-    pub fn code(self) -> i32 {
-        match self {
-            Mode::TakeOff => -1,
-            Mode::Approach => 0,
-            Mode::Tracking => 1,
-            Mode::LandingApproach => 2,
-            Mode::Landing => 3,
-            Mode::Disarm => 4,
-        }
-    }
-
-    /// From q.
-    pub fn from_code(q: i32) -> Option<Mode> {
-        Some(match q {
-            -1 => Mode::TakeOff,
-            0 => Mode::Approach,
-            1 => Mode::Tracking,
-            2 => Mode::LandingApproach,
-            3 => Mode::Landing,
-            4 => Mode::Disarm,
-            _ => return None,
-        })
-    }
-
     /// q in {-1, 0, 1}.
     pub fn is_mission(self) -> bool {
         matches!(self, Mode::TakeOff | Mode::Approach | Mode::Tracking)
@@ -205,25 +182,16 @@ pub fn is_allowed_edge(from: Mode, to: Mode) -> bool {
     (from, to) == TAKEOFF_EDGE || ALLOWED_EDGES.contains(&(from, to))
 }
 
-/// Overall state of the mission (the `mission_status` output).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum MissionStatus {
-    /// 0.
-    Running,
-    /// 1: `t_gen_end` (or the end of an open route) reached and landed on the pad.
-    Complete,
-    /// 2: emergency landing off the pad, or no charge on the pad within `charge_timeout`.
-    Emergency,
-}
-
-impl MissionStatus {
-    /// The output code.
-    pub fn code(self) -> i32 {
-        match self {
-            MissionStatus::Running => 0,
-            MissionStatus::Complete => 1,
-            MissionStatus::Emergency => 2,
-        }
+quad_core::code_table! {
+    /// Overall state of the mission: the `mission_status` output.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+    pub enum MissionStatus ("mission_status") {
+        /// The mission goes on.
+        Running = 0 => "running",
+        /// `t_gen_end` (or the end of an open route) reached and landed on the pad.
+        Complete = 1 => "complete",
+        /// Emergency landing off the pad, or no charge on the pad within `charge_timeout`.
+        Emergency = 2 => "emergency",
     }
 }
 

@@ -6,24 +6,15 @@ use serde::{Deserialize, Serialize};
 use super::automaton::Mode;
 use super::error::MissionError;
 
-/// Which rule decides the return to the pad.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum ReturnPolicy {
-    /// The paper: the estimated thrust loss against dT_M (eq. 44) and dT_crit. Code 0.
-    ThrustLoss,
-    /// PX4-like failsafe on the (low-pass filtered) loaded voltage: return below
-    /// `voltage_return`, land in place below `voltage_critical`. Code 1.
-    Voltage,
-}
-
-impl ReturnPolicy {
-    /// From the FMU's integer code (thrust_loss = 0, voltage = 1).
-    pub fn from_code(code: i32) -> Option<Self> {
-        match code {
-            0 => Some(ReturnPolicy::ThrustLoss),
-            1 => Some(ReturnPolicy::Voltage),
-            _ => None,
-        }
+quad_core::code_table! {
+    /// Which rule decides the return to the pad: the `return_policy` parameter.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+    pub enum ReturnPolicy ("return_policy") {
+        /// The paper: the estimated thrust loss against dT_M (eq. 44) and dT_crit.
+        ThrustLoss = 0 => "thrust_loss",
+        /// PX4-like failsafe on the (low-pass filtered) loaded voltage: return below
+        /// `voltage_return`, land in place below `voltage_critical`.
+        Voltage = 1 => "voltage",
     }
 }
 

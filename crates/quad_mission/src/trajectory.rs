@@ -28,6 +28,21 @@ use std::path::Path as FsPath;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+quad_core::code_table! {
+    /// Which reference the controller flies: the `trajectory` parameter.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+    pub enum TrajectoryKind ("trajectory") {
+        /// A circle (`circle.*`), flown counter-clockwise seen from above.
+        Circle = 0 => "circle",
+        /// A lawnmower survey of a rectangle (`lawn.*`).
+        Lawnmower = 1 => "lawnmower",
+        /// The waypoints of `mission_file`.
+        Waypoints = 2 => "waypoints",
+        /// Hover over the pad at `z_traj`: the endurance test of the calibration.
+        Hover = 3 => "hover",
+    }
+}
+
 use super::error::MissionError;
 
 type V3 = Vector3<f64>;

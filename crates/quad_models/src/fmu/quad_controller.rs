@@ -20,7 +20,7 @@ use quad_control::ControllerKind;
 use quad_mission::manager::{MissionInputs, MissionManager};
 use quad_mission::params::{MissionParams, ModeGainTable, ModeGains, ReturnPolicy};
 use quad_mission::threshold::Calibration;
-use quad_mission::trajectory::Trajectory;
+use quad_mission::trajectory::{Trajectory, TrajectoryKind};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -208,12 +208,7 @@ impl QuadController {
         let v = &self.vars;
         let nominal = ModeGains::uniform(v.v_M, v.K_eps);
         let landing = ModeGains::uniform(v.landing_v_M, v.landing_K_eps);
-        let return_policy = ReturnPolicy::from_code(v.return_policy).ok_or_else(|| {
-            ModelError(format!(
-                "return_policy must be 0 (thrust_loss) or 1 (voltage), got {}",
-                v.return_policy
-            ))
-        })?;
+        let return_policy = ReturnPolicy::from_code(v.return_policy).map_err(err)?;
         Ok(MissionParams {
             dt_m_max: v.dT_M_max,
             delta_m: v.delta_M,
@@ -253,15 +248,15 @@ impl QuadController {
 
     fn trajectory(&self) -> Result<Trajectory, ModelError> {
         let v = &self.vars;
-        match v.trajectory {
-            0 => Trajectory::circle(
+        match TrajectoryKind::from_code(v.trajectory).map_err(err)? {
+            TrajectoryKind::Circle => Trajectory::circle(
                 v.circle_center_x,
                 v.circle_center_y,
                 v.circle_radius,
                 v.v_traj,
                 v.z_traj,
             ),
-            1 => Trajectory::lawnmower(
+            TrajectoryKind::Lawnmower => Trajectory::lawnmower(
                 v.lawn_x0,
                 v.lawn_y0,
                 v.lawn_x1,
@@ -270,7 +265,7 @@ impl QuadController {
                 v.v_traj,
                 v.z_traj,
             ),
-            2 => {
+            TrajectoryKind::Waypoints => {
                 let path = resource_path(
                     "mission_file",
                     &v.mission_file,
@@ -278,13 +273,7 @@ impl QuadController {
                 )?;
                 Trajectory::waypoints_from_file("mission_file", &path, v.v_traj)
             }
-            3 => Trajectory::hover(v.pad_x, v.pad_y, v.z_traj),
-            other => {
-                return Err(ModelError(format!(
-                    "trajectory must be 0 (circle), 1 (lawnmower), 2 (waypoints) or 3 (hover), \
-                     got {other}"
-                )))
-            }
+            TrajectoryKind::Hover => Trajectory::hover(v.pad_x, v.pad_y, v.z_traj),
         }
         .map_err(err)
     }
@@ -367,7 +356,7 @@ impl QuadController {
     fn check_return_decision(&self, kind: ControllerKind) -> Result<(), ModelError> {
         let v = &self.vars;
         let policy = ReturnPolicy::from_code(v.return_policy);
-        if v.mission_enabled && policy == Some(ReturnPolicy::ThrustLoss) && !kind.is_adaptive() {
+        if v.mission_enabled && policy == Ok(ReturnPolicy::ThrustLoss) && !kind.is_adaptive() {
             return Err(ModelError(format!(
                 "controller = {} ({}) estimates no thrust loss, so with mission_enabled and \
                  return_policy = 0 (thrust_loss) the vehicle could never return: set \

@@ -6,65 +6,25 @@ use crate::battery::thrust_loss::DEFAULT_SOE_LOSS_TABLE;
 use quad_core::math::{check_finite, check_non_negative, check_positive, check_range, ParamError};
 use serde::{Deserialize, Serialize};
 
-/// `battery_source`: where the loaded voltage comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum BatterySource {
-    /// 0: the plant's own Rint battery.
-    Internal,
-    /// 1: inputs `ext_battery.voltage` / `ext_battery.soe` from a battery FMU.
-    External,
-}
-
-impl BatterySource {
-    /// From the FMI Integer code (internal = 0, external = 1).
-    pub fn from_code(code: i32) -> Result<Self, ParamError> {
-        match code {
-            0 => Ok(BatterySource::Internal),
-            1 => Ok(BatterySource::External),
-            _ => Err(ParamError::new(
-                "battery_source",
-                format!("must be 0 (internal) or 1 (external), got {code}"),
-            )),
-        }
-    }
-
-    /// The FMI Integer code.
-    pub fn code(self) -> i32 {
-        match self {
-            BatterySource::Internal => 0,
-            BatterySource::External => 1,
-        }
+quad_core::code_table! {
+    /// Where the loaded voltage comes from: the `battery_source` parameter.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+    pub enum BatterySource ("battery_source") {
+        /// The plant's own Rint battery.
+        Internal = 0 => "internal",
+        /// Inputs `ext_battery.voltage` / `ext_battery.soe` from a battery FMU.
+        External = 1 => "external",
     }
 }
 
-/// `thrust_model`: the battery-to-thrust law.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum ThrustModelKind {
-    /// 0: thrust loss from the SOE spline (default).
-    SoeSpline,
-    /// 1: thrust loss from the loaded voltage, eq. (9) corrected.
-    Voltage,
-}
-
-impl ThrustModelKind {
-    /// From the FMI Integer code (soe_spline = 0, voltage = 1).
-    pub fn from_code(code: i32) -> Result<Self, ParamError> {
-        match code {
-            0 => Ok(ThrustModelKind::SoeSpline),
-            1 => Ok(ThrustModelKind::Voltage),
-            _ => Err(ParamError::new(
-                "thrust_model",
-                format!("must be 0 (soe_spline) or 1 (voltage), got {code}"),
-            )),
-        }
-    }
-
-    /// The FMI Integer code.
-    pub fn code(self) -> i32 {
-        match self {
-            ThrustModelKind::SoeSpline => 0,
-            ThrustModelKind::Voltage => 1,
-        }
+quad_core::code_table! {
+    /// The battery-to-thrust law: the `thrust_model` parameter.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+    pub enum ThrustModelKind ("thrust_model") {
+        /// Thrust loss from the SOE spline (Fig. 2a; the default).
+        SoeSpline = 0 => "soe_spline",
+        /// Thrust loss from the loaded voltage, eq. (9) corrected.
+        Voltage = 1 => "voltage",
     }
 }
 
