@@ -3,8 +3,9 @@
 //!
 //! The code lives in the crates of `crates/`, each built for one concern, and every FMU is
 //! a cdylib of `fmus/` that exports one model (docs/architecture.md draws the map):
-//! - [`math`], [`files`] (crate `quad_core`): least-squares splines, the seeded random
-//!   generator, parameter checks, and reading the files parameters name.
+//! - [`math`], [`files`], [`codes`] (crate `quad_core`): least-squares splines, the
+//!   seeded random generator, parameter checks, reading the files parameters name, and the
+//!   integer code tables.
 //! - [`battery`], [`plant`] (crate `quad_physics`): the Rint equivalent circuit (paper
 //!   eqs. 2-8), the battery-to-thrust coupling (section 2.3), the quadrotor rigid body
 //!   (eq. 1), the momentum-theory power model, ground contact and the charging pad.
@@ -24,7 +25,7 @@
 pub use fmi2_export as fmi2;
 pub use fmi2_export::model;
 pub use quad_control as control;
-pub use quad_core::{files, math};
+pub use quad_core::{codes, files, math};
 pub use quad_mission as mission;
 pub use quad_models::{calibration, cosim, fmu};
 pub use quad_physics::{battery, plant};

@@ -39,25 +39,16 @@ pub use target::SetpointTarget;
 
 type V3 = Vector3<f64>;
 
-/// Overall state of the mission (the `mission_status` output).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum MissionStatus {
-    /// 0.
-    Running,
-    /// 1: `t_gen_end` (or the end of an open route) reached and landed on the pad.
-    Complete,
-    /// 2: emergency landing off the pad, or no charge on the pad within `charge_timeout`.
-    Emergency,
-}
-
-impl MissionStatus {
-    /// The output code.
-    pub fn code(self) -> i32 {
-        match self {
-            MissionStatus::Running => 0,
-            MissionStatus::Complete => 1,
-            MissionStatus::Emergency => 2,
-        }
+quad_core::code_table! {
+    /// Overall state of the mission: the `mission_status` output.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+    pub enum MissionStatus ("mission_status") {
+        /// The mission goes on.
+        Running = 0 => "running",
+        /// `t_gen_end` (or the end of an open route) reached and landed on the pad.
+        Complete = 1 => "complete",
+        /// Emergency landing off the pad, or no charge on the pad within `charge_timeout`.
+        Emergency = 2 => "emergency",
     }
 }
 
