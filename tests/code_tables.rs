@@ -1,6 +1,6 @@
 //! Every enumeration-like Integer variable is declared once, as a code table
 //! (`quad_core::code_table!`); the description each FMU's XML gives the variable lists the
-//! same codes with the same names, in the same order, and its min/max span them.
+//! same codes with the same names, in the same order, and a parameter's min/max span them.
 
 use fmi_description::ModelDescription;
 use quad_core_codes::{check_description, CodeEntry};
@@ -31,8 +31,18 @@ fn check(md: &ModelDescription, variable: &str, table: &[CodeEntry]) {
     check_description(variable, text, table).unwrap_or_else(|e| panic!("{}: {e}", md.model_name));
     let codes: Vec<i32> = table.iter().map(|e| e.code).collect();
     let (lo, hi) = (codes.iter().min().unwrap(), codes.iter().max().unwrap());
-    assert_eq!(v.min.as_deref(), Some(&*lo.to_string()), "{variable} min");
-    assert_eq!(v.max.as_deref(), Some(&*hi.to_string()), "{variable} max");
+    // A parameter must declare the range (the FMI layer refuses a set outside it); an
+    // output may, and then it must be the table's.
+    let parameter = v.causality == fmi_description::Causality::Parameter;
+    for (what, bound, code) in [("min", &v.min, lo), ("max", &v.max, hi)] {
+        if parameter || bound.is_some() {
+            assert_eq!(
+                bound.as_deref(),
+                Some(&*code.to_string()),
+                "{variable} {what}"
+            );
+        }
+    }
     assert_eq!(
         codes.len() as i32,
         hi - lo + 1,

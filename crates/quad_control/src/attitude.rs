@@ -153,16 +153,19 @@ impl AttitudeController {
     /// A controller with per-axis gains.
     pub fn with_gains(k: Vector3<f64>, omega_max: f64) -> Result<Self, super::ControlError> {
         if k.iter().any(|x| !(x.is_finite() && *x >= 0.0)) {
-            return Err(super::ControlError::InvalidParameter {
-                name: "att.k".into(),
-                reason: format!("gains must be finite and >= 0, got {}", k.transpose()),
-            });
+            return Err(super::ControlError::Param(quad_core::ParamError::new(
+                "att.k",
+                format!(
+                    "must be finite and >= 0 on every axis, got {}",
+                    k.transpose()
+                ),
+            )));
         }
         if !(omega_max.is_finite() && omega_max > 0.0) {
-            return Err(super::ControlError::InvalidParameter {
-                name: "omega_max".into(),
-                reason: format!("{omega_max} must be finite and > 0"),
-            });
+            return Err(super::ControlError::Param(quad_core::ParamError::new(
+                "omega_max",
+                format!("must be finite and > 0, got {omega_max}"),
+            )));
         }
         Ok(AttitudeController { k, omega_max })
     }

@@ -140,6 +140,7 @@ pub use lyapunov::{solve_lyapunov, LyapunovError, LyapunovSolution};
 pub use position::{AdaptiveParams, PositionController, PositionGains, PositionOutput};
 pub use projection::Projection;
 
+pub use quad_core::ParamError;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -181,12 +182,7 @@ impl ControllerKind {
 #[derive(Debug, Clone, PartialEq)]
 pub enum ControlError {
     /// A parameter is out of its admissible range.
-    InvalidParameter {
-        /// Interface name of the parameter.
-        name: String,
-        /// What is wrong with it.
-        reason: String,
-    },
+    Param(ParamError),
     /// A Lyapunov equation (27), (30) or (34) has no symmetric positive definite solution
     /// for the given gains (the system matrix is not Hurwitz).
     Lyapunov {
@@ -200,9 +196,7 @@ pub enum ControlError {
 impl fmt::Display for ControlError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ControlError::InvalidParameter { name, reason } => {
-                write!(f, "invalid parameter `{name}`: {reason}")
-            }
+            ControlError::Param(e) => e.fmt(f),
             ControlError::Lyapunov { name, error } => write!(
                 f,
                 "parameter `{name}`: the Lyapunov equation has no valid solution: {error}"

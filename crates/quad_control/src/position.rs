@@ -79,6 +79,7 @@ use super::projection::Projection;
 use super::tuning::gamma_for_time_constant;
 use super::{ControlError, ControllerKind};
 use nalgebra::{DMatrix, Matrix6, SMatrix, Vector3, Vector6};
+use quad_core::ParamError;
 use serde::{Deserialize, Serialize};
 
 /// 6 x 9 matrix (`B_ref`).
@@ -325,10 +326,7 @@ pub struct PositionController {
 }
 
 fn invalid(name: &str, reason: impl Into<String>) -> ControlError {
-    ControlError::InvalidParameter {
-        name: name.into(),
-        reason: reason.into(),
-    }
+    ControlError::Param(ParamError::new(name, reason))
 }
 
 fn check_axes(

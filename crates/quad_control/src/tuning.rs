@@ -34,6 +34,7 @@
 use super::position::PositionGains;
 use super::{ControlError, ControllerKind};
 use nalgebra::{Matrix6, Vector6};
+use quad_core::ParamError;
 
 /// Index of the vertical position in the 6-state `[p; v]`.
 const Z: usize = 2;
@@ -55,12 +56,9 @@ pub fn gamma_for_time_constant(
     p_lyap: &Matrix6<f64>,
     tau: f64,
 ) -> Result<f64, ControlError> {
-    let bad = |reason: String| ControlError::InvalidParameter {
-        name: "adapt.tau".into(),
-        reason,
-    };
+    let bad = |reason: String| ControlError::Param(ParamError::new("adapt.tau", reason));
     if !(tau.is_finite() && tau > 0.0) {
-        return Err(bad(format!("{tau} must be finite and > 0")));
+        return Err(bad(format!("must be finite and > 0, got {tau}")));
     }
     let sigma = 1.0 / tau;
     let m2 = mass * mass;
@@ -130,15 +128,15 @@ fn check_dominant(
     if beta > 0.0 && delta > 0.0 && slowest >= sigma {
         Ok(())
     } else {
-        Err(ControlError::InvalidParameter {
-            name: "adapt.tau".into(),
-            reason: format!(
+        Err(ControlError::Param(ParamError::new(
+            "adapt.tau",
+            format!(
                 "with adapt.tau = {tau} s the other roots of the {} estimation loop decay at \
                  {slowest:.3} 1/s, slower than the design 1/tau = {sigma:.3} 1/s: choose a \
                  longer adapt.tau",
                 kind.name()
             ),
-        })
+        )))
     }
 }
 

@@ -8,3 +8,5 @@
 pub mod codes;
 pub mod files;
 pub mod math;
+
+pub use math::ParamError;

@@ -1,5 +1,6 @@
 //! Errors of the mission module: bad parameters, unreadable files, unusable data.
 
+use quad_core::ParamError;
 use std::fmt;
 
 /// An error of the mission module. The message always names what is wrong (the parameter,
@@ -7,12 +8,7 @@ use std::fmt;
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum MissionError {
     /// A parameter is out of its range or inconsistent with another one.
-    Param {
-        /// Parameter name as the FMU exposes it (e.g. `r_m`).
-        name: String,
-        /// What is wrong with it.
-        message: String,
-    },
+    Param(ParamError),
     /// A file could not be read or parsed.
     File {
         /// The path as given.
@@ -29,10 +25,7 @@ pub enum MissionError {
 
 impl MissionError {
     pub(crate) fn param(name: &str, message: impl Into<String>) -> Self {
-        MissionError::Param {
-            name: name.to_string(),
-            message: message.into(),
-        }
+        MissionError::Param(ParamError::new(name, message))
     }
 
     pub(crate) fn file(path: &std::path::Path, message: impl Into<String>) -> Self {
@@ -52,7 +45,7 @@ impl MissionError {
 impl fmt::Display for MissionError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            MissionError::Param { name, message } => write!(f, "parameter `{name}`: {message}"),
+            MissionError::Param(e) => e.fmt(f),
             MissionError::File { path, message } => write!(f, "file `{path}`: {message}"),
             MissionError::Data { message } => write!(f, "{message}"),
         }

@@ -55,7 +55,8 @@ fn defaults_build_and_solve_lyapunov() {
 #[test]
 fn invalid_parameters_are_named() {
     let name_of = |r: Result<PositionController, ControlError>| match r.unwrap_err() {
-        ControlError::InvalidParameter { name, .. } | ControlError::Lyapunov { name, .. } => name,
+        ControlError::Param(e) => e.name,
+        ControlError::Lyapunov { name, .. } => name,
     };
     let mk = |kind, gains: PositionGains, ad: AdaptiveParams| {
         PositionController::new(kind, M, G, gains, ad)

@@ -15,8 +15,10 @@ pub mod spline;
 
 use std::fmt;
 
-/// A rejected parameter value. `name` is the public (FMI) name of the parameter.
-#[derive(Debug, Clone, PartialEq)]
+/// A rejected parameter value: the one way the plant, control and mission code say "bad
+/// parameter" (the FMI layer turns it into its error with `From`). `name` is the public
+/// (FMI) name of the parameter.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ParamError {
     /// Public FMI name, e.g. `battery.capacity`.
     pub name: String,
@@ -35,8 +37,17 @@ impl ParamError {
 }
 
 impl fmt::Display for ParamError {
+    /// `name message` when the message goes on from the name (`battery.capacity must be >
+    /// 0, got -1`, `... is ...`), else `name: message` (`lawn.x1: degenerate rectangle`).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} {}", self.name, self.message)
+        let continues = ["must ", "is ", "needs "]
+            .iter()
+            .any(|w| self.message.starts_with(w));
+        if continues {
+            write!(f, "{} {}", self.name, self.message)
+        } else {
+            write!(f, "{}: {}", self.name, self.message)
+        }
     }
 }
 

@@ -15,7 +15,8 @@
 //! recharges.
 
 use super::{built, err, rint_params};
-use fmi2_export::model::{finite, positive, Environment, Log, Model, ModelError, VariableAccess};
+use fmi2_export::model::{Environment, Log, Model, ModelError, VariableAccess};
+use quad_core::math::{check_finite, check_positive};
 use quad_physics::battery::rint::{check_discharge_factor, RintBattery as Rint, RintParams};
 use serde::{Deserialize, Serialize};
 
@@ -70,7 +71,7 @@ pub struct RintBattery {
 impl RintBattery {
     /// The parameters from the variables, with the checks of the initialization.
     fn parameters(&self) -> Result<RintParams, ModelError> {
-        positive("step_max", self.vars.step_max)?;
+        check_positive("step_max", self.vars.step_max)?;
         let params = rint_params!(self.vars);
         params.validate().map_err(err)?;
         Ok(params)
@@ -118,7 +119,8 @@ impl Model for RintBattery {
         self.battery = Some(Rint::new(params).map_err(err)?);
         // A charger signal already high at the start is not a new charge.
         self.charge_seen = self.vars.charge_complete;
-        let p = finite("power", self.vars.power)?;
+        check_finite("power", self.vars.power)?;
+        let p = self.vars.power;
         self.write_outputs(p);
         Ok(())
     }
@@ -134,7 +136,8 @@ impl Model for RintBattery {
     }
 
     fn do_step(&mut self, t: f64, h: f64, log: &mut Log) -> Result<(), ModelError> {
-        let p = finite("power", self.vars.power)?;
+        check_finite("power", self.vars.power)?;
+        let p = self.vars.power;
         let step_max = self.vars.step_max;
         let b = built(&mut self.battery)?;
         let charge = self.vars.charge_complete;
