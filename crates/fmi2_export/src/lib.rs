@@ -333,8 +333,8 @@ pub unsafe fn instantiate<M: Model>(
         };
         if guid != M::GUID {
             return early(&format!(
-                "GUID {guid} is not this binary's ({} {}): the modelDescription.xml and \
-                 the binary come from different builds",
+                "GUID {guid} matches no model of this binary (it implements {} {}): the \
+                 modelDescription.xml and the binary come from different builds",
                 M::MODEL_IDENTIFIER,
                 M::GUID
             ));
