@@ -14,6 +14,7 @@
     <Unit name="1"><BaseUnit/></Unit>
     <Unit name="A"><BaseUnit A="1"/></Unit>
     <Unit name="Ah"><BaseUnit A="1" s="1" factor="3600"/></Unit>
+    <Unit name="F"><BaseUnit kg="-1" m="-2" s="4" A="2"/></Unit>
     <Unit name="N"><BaseUnit kg="1" m="1" s="-2"/></Unit>
     <Unit name="Ohm"><BaseUnit kg="1" m="2" s="-3" A="-2"/></Unit>
     <Unit name="Ohm/s"><BaseUnit kg="1" m="2" s="-4" A="-2"/></Unit>
@@ -418,6 +419,31 @@
     <ScalarVariable name="thrust.extra_loss" valueReference="76" causality="parameter" variability="tunable"
       description="A thrust loss on top of the battery's, lambda = (1 - loss) (1 - extra_loss): a damaged propeller, or a sudden effectiveness drop for tests (tunable)">
       <Real unit="1" min="0" max="0.99" start="0.0"/>
+    </ScalarVariable>
+    <!-- 77 -->
+    <ScalarVariable name="battery.model" valueReference="77" causality="parameter" variability="fixed"
+      description="Internal battery model: 0 Rint (eqs. (2)-(8), battery.*), 1 Thevenin (R0 plus one RC branch, tabulated OCV(SOC), battery.thevenin.*; uses battery.capacity, battery.soe_init as the initial SOC and battery.discharge_factor)">
+      <Integer min="0" max="1" start="0"/>
+    </ScalarVariable>
+    <!-- 78 -->
+    <ScalarVariable name="battery.thevenin.R0" valueReference="78" causality="parameter" variability="fixed"
+      description="Thevenin series resistance R0 (battery.model = 1); default 0.04 Ohm, the Rint battery.r0_init of the 4S 1500 mAh pack">
+      <Real unit="Ohm" min="1e-06" start="0.04"/>
+    </ScalarVariable>
+    <!-- 79 -->
+    <ScalarVariable name="battery.thevenin.R1" valueReference="79" causality="parameter" variability="fixed"
+      description="Thevenin RC-branch resistance R1 (battery.model = 1); default 0.025 Ohm: the transient RC of Chen and Rincon-Mora (IEEE Trans. Energy Convers. 21(2), 2006) at mid SOC, R_TS / R_series = 0.627, times R0">
+      <Real unit="Ohm" min="1e-06" start="0.025"/>
+    </ScalarVariable>
+    <!-- 80 -->
+    <ScalarVariable name="battery.thevenin.C1" valueReference="80" causality="parameter" variability="fixed"
+      description="Thevenin RC-branch capacitance C1 (battery.model = 1); default 1300 F: R1 C1 = 32.5 s, the time constant R_TS C_TS = 32.9 s of Chen and Rincon-Mora (2006) at mid SOC; R1 C1 must be at least step_max">
+      <Real unit="F" min="1e-06" start="1300.0"/>
+    </ScalarVariable>
+    <!-- 81 -->
+    <ScalarVariable name="battery.thevenin.ocv_table" valueReference="81" causality="parameter" variability="fixed"
+      description="Thevenin OCV(SOC) table (battery.model = 1), linearly interpolated: a CSV file of 'soc,ocv' rows (SOC from 0 to 1, increasing; OCV in V, positive, not decreasing), a regular file of at most 16 MiB (path absolute or relative to the resources directory); empty: the built-in table, the default Rint curve 14.4 + 2.4 SOC - 2.4 exp(-10 SOC) V at 13 points (16.8 V full, 12.0 V empty)">
+      <String start=""/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

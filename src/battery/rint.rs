@@ -21,17 +21,20 @@
 //!   [`Rng::normal`] draw (no draw at all when `r0_sigma = 0`). R0 never goes below its
 //!   initial value.
 //!
-//! Standalone integration ([`RintBattery::step`]): `n = ceil(h / step_max - 1e-9)` equal
-//! substeps ([`crate::math::substep_count`]); in each, classic RK4 on (SOE, SOC) with the
-//! power held at its input value and R0 held, then saturation, then the R0 update. The plant
-//! integrates the same derivatives ([`RintBattery::derivatives_at`]) inside its own RK4 and
-//! calls the same [`RintBattery::end_substep`], so a plant drawing constant power and the
-//! standalone battery agree.
+//! Standalone integration ([`RintBattery::step`], [`BatteryModel::integrate`]):
+//! `n = ceil(h / step_max - 1e-9)` equal substeps ([`crate::math::substep_count`]); in each,
+//! classic RK4 ([`crate::math::rk4::rk4_step`]) on (SOE, SOC) with the power held at its
+//! input value and R0 held, then saturation, then the R0 update. The plant integrates the
+//! same derivatives through [`RintModel`] (the battery plus the reference of the `U_oc`
+//! expansion [`OcvNear`]) inside its own RK4 and ends each internal step with the same
+//! [`RintBattery::end_substep`], so a plant drawing constant power and the standalone
+//! battery agree.
 
+pub use super::model::{operating_point, BatteryStepSummary, Electrical};
+use super::model::{BatteryModel, BatteryState};
 use crate::math::rng::Rng;
 use crate::math::{
-    check_finite, check_non_negative, check_positive, check_range, substep_count, ParamError,
-    StepError,
+    check_finite, check_non_negative, check_positive, check_range, ParamError, StepError,
 };
 use serde::{Deserialize, Serialize};
 
@@ -209,55 +212,6 @@ impl OcvNear {
     }
 }
 
-/// The electrical operating point for a power demand.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Electrical {
-    /// U_oc, V.
-    pub ocv: f64,
-    /// I_L, A.
-    pub current: f64,
-    /// U_L, V.
-    pub voltage: f64,
-    /// Power actually delivered to the load, W (= demand unless `limited`).
-    pub power_delivered: f64,
-    /// The demand could not be met (brownout, eq. (8) erratum 4, or the SOE = 0 cut-off).
-    pub limited: bool,
-}
-
-/// Eqs. (6)-(8) for open-circuit voltage `ocv`, resistance `r0` > 0 and demand `p`, with the
-/// brownout rule and the SOE = 0 cut-off (`depleted`). Never NaN for finite inputs.
-pub fn operating_point(ocv: f64, r0: f64, p: f64, depleted: bool) -> Electrical {
-    if depleted && p > 0.0 {
-        return Electrical {
-            ocv,
-            current: 0.0,
-            voltage: 0.0,
-            power_delivered: 0.0,
-            limited: true,
-        };
-    }
-    let disc = ocv * ocv - 4.0 * r0 * p;
-    if disc < 0.0 {
-        let current = ocv / (2.0 * r0);
-        Electrical {
-            ocv,
-            current,
-            voltage: 0.5 * ocv,
-            power_delivered: ocv * ocv / (4.0 * r0),
-            limited: true,
-        }
-    } else {
-        let current = 2.0 * p / (ocv + disc.sqrt());
-        Electrical {
-            ocv,
-            current,
-            voltage: ocv - current * r0,
-            power_delivered: p,
-            limited: false,
-        }
-    }
-}
-
 /// State and parameters of one Rint battery.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RintBattery {
@@ -273,21 +227,10 @@ pub struct RintBattery {
 
 /// `1 / E_crit` (1/J) and `1 / (3600 Q_c)` (1/C), the reciprocals of eqs. (3) and (4),
 /// from [`RintBattery::reciprocals`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Reciprocals {
     energy: f64,
     charge: f64,
-}
-
-/// Summary of a standalone [`RintBattery::step`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BatteryStepSummary {
-    /// Operating point at the end of the step (state after the step, same demand).
-    pub electrical: Electrical,
-    /// The demand was limited (brownout or cut-off) in at least one substep.
-    pub any_limited: bool,
-    /// SOE reached 0 during this step (it was > 0 before).
-    pub depleted_now: bool,
 }
 
 impl RintBattery {
@@ -413,40 +356,237 @@ impl RintBattery {
     }
 
     /// Integrate on its own over a communication step `h` with constant demand `p_demand`
-    /// (the RintBattery FMU): the substep rule, RK4 and R0 update of the module docs.
+    /// (the RintBattery FMU): the substep rule, RK4 and R0 update of the module docs
+    /// ([`BatteryModel::integrate`] with the exact eq. (7)).
     pub fn step(
         &mut self,
         p_demand: f64,
         h: f64,
         step_max: f64,
     ) -> Result<BatteryStepSummary, StepError> {
-        if !p_demand.is_finite() {
-            return Err(StepError::NonFiniteInput {
-                name: "power",
-                value: p_demand,
-            });
+        self.integrate(p_demand, h, step_max)
+    }
+}
+
+/// A Rint stage: SOE and SOC as integrated, and U_oc of eq. (7) there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RintStage {
+    soe: f64,
+    soc: f64,
+    ocv: f64,
+}
+
+/// The state vector of a Rint battery: (SOE, SOC).
+fn rint_state(b: &RintBattery) -> BatteryState {
+    BatteryState::new(b.soe, b.soc)
+}
+
+/// The Rint battery with the exact eq. (7) at every stage (the standalone battery).
+impl BatteryModel for RintBattery {
+    type Stage = RintStage;
+
+    fn state(&self) -> BatteryState {
+        rint_state(self)
+    }
+
+    fn stage(&self, x: &BatteryState) -> RintStage {
+        RintStage {
+            soe: x[0],
+            soc: x[1],
+            ocv: self.params.ocv(x[0]),
         }
-        let n = substep_count(h, step_max)?;
-        let hs = h / n as f64;
-        let was_depleted = self.soe <= 0.0;
-        let mut any_limited = false;
-        for _ in 0..n {
-            let (s0, c0) = (self.soe, self.soc);
-            let (k1s, k1c, e1) = self.derivatives_at(s0, p_demand);
-            let (k2s, k2c, _) = self.derivatives_at(s0 + 0.5 * hs * k1s, p_demand);
-            let (k3s, k3c, _) = self.derivatives_at(s0 + 0.5 * hs * k2s, p_demand);
-            let (k4s, k4c, _) = self.derivatives_at(s0 + hs * k3s, p_demand);
-            any_limited |= e1.limited;
-            self.soe = s0 + hs / 6.0 * (k1s + 2.0 * k2s + 2.0 * k3s + k4s);
-            self.soc = c0 + hs / 6.0 * (k1c + 2.0 * k2c + 2.0 * k3c + k4c);
-            self.end_substep(hs);
-        }
-        let electrical = self.electrical(p_demand);
-        Ok(BatteryStepSummary {
-            electrical,
-            any_limited: any_limited || electrical.limited,
-            depleted_now: !was_depleted && self.soe <= 0.0,
+    }
+
+    fn operating_point(&self, s: &RintStage, p: f64) -> Electrical {
+        self.electrical_with_ocv(s.ocv, s.soe, p)
+    }
+
+    fn derivative(&self, _s: &RintStage, e: &Electrical) -> BatteryState {
+        let (dsoe, dsoc) = self.derivatives_from(e);
+        BatteryState::new(dsoe, dsoc)
+    }
+
+    fn stage_soe(&self, s: &RintStage) -> f64 {
+        s.soe
+    }
+
+    fn stage_soc(&self, s: &RintStage) -> f64 {
+        s.soc
+    }
+
+    fn stage_depleted(&self, s: &RintStage) -> bool {
+        s.soe <= 0.0
+    }
+
+    fn losses(&self, _s: &RintStage, e: &Electrical) -> f64 {
+        e.current * e.current * self.r0
+    }
+
+    fn begin_substep(&mut self) {}
+
+    fn end_substep(&mut self, x: &BatteryState, h: f64) {
+        self.soe = x[0];
+        self.soc = x[1];
+        RintBattery::end_substep(self, h);
+    }
+
+    fn recharge(&mut self) {
+        RintBattery::recharge(self);
+    }
+
+    fn soe(&self) -> f64 {
+        self.soe
+    }
+
+    fn soc(&self) -> f64 {
+        self.soc
+    }
+
+    fn r0(&self) -> f64 {
+        self.r0
+    }
+
+    fn full_energy(&self) -> f64 {
+        self.params.energy_j()
+    }
+
+    fn full_loaded_voltage(&self, p: f64) -> Result<f64, ParamError> {
+        super::thrust_loss::loaded_voltage_full(&self.params, p)
+    }
+
+    fn set_discharge_factor(&mut self, df: f64) -> Result<(), ParamError> {
+        RintBattery::set_discharge_factor(self, df)
+    }
+
+    fn validate_state(&self) -> Result<(), String> {
+        RintBattery::validate_state(self)
+    }
+}
+
+/// The Rint battery as the plant integrates it: eq. (7) by the expansion about a reference
+/// SOE ([`OcvNear`], the formula to rounding without an `exp` per stage) and the reciprocals
+/// of eqs. (3), (4) computed once. The reference is part of the state: it moves to the SOE
+/// an internal step starts from when that SOE is no longer [covered](OcvNear::covers), and
+/// only then, so a run does not depend on where the communication points fall, and a
+/// restored state continues bit for bit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RintModel {
+    battery: RintBattery,
+    ocv_ref: OcvNear,
+    rates: Reciprocals,
+}
+
+impl RintModel {
+    /// A new battery ([`RintBattery::new`]), the reference at its initial SOE.
+    pub fn new(params: RintParams) -> Result<Self, ParamError> {
+        let battery = RintBattery::new(params)?;
+        Ok(RintModel {
+            ocv_ref: battery.ocv_near(battery.soe),
+            rates: battery.reciprocals(),
+            battery,
         })
+    }
+
+    /// The battery itself.
+    pub fn battery(&self) -> &RintBattery {
+        &self.battery
+    }
+}
+
+impl BatteryModel for RintModel {
+    type Stage = RintStage;
+
+    fn state(&self) -> BatteryState {
+        rint_state(&self.battery)
+    }
+
+    #[inline(always)]
+    fn stage(&self, x: &BatteryState) -> RintStage {
+        RintStage {
+            soe: x[0],
+            soc: x[1],
+            ocv: self.ocv_ref.at(&self.battery.params, x[0]),
+        }
+    }
+
+    #[inline(always)]
+    fn operating_point(&self, s: &RintStage, p: f64) -> Electrical {
+        self.battery.electrical_with_ocv(s.ocv, s.soe, p)
+    }
+
+    #[inline(always)]
+    fn derivative(&self, _s: &RintStage, e: &Electrical) -> BatteryState {
+        let (dsoe, dsoc) = self.battery.derivatives_with(e, &self.rates);
+        BatteryState::new(dsoe, dsoc)
+    }
+
+    fn stage_soe(&self, s: &RintStage) -> f64 {
+        s.soe
+    }
+
+    fn stage_soc(&self, s: &RintStage) -> f64 {
+        s.soc
+    }
+
+    fn stage_depleted(&self, s: &RintStage) -> bool {
+        s.soe <= 0.0
+    }
+
+    fn losses(&self, s: &RintStage, e: &Electrical) -> f64 {
+        self.battery.losses(s, e)
+    }
+
+    fn begin_substep(&mut self) {
+        let soe = self.battery.soe;
+        if !self.ocv_ref.covers(&self.battery.params, soe) {
+            self.ocv_ref = self.battery.ocv_near(soe);
+        }
+    }
+
+    fn end_substep(&mut self, x: &BatteryState, h: f64) {
+        BatteryModel::end_substep(&mut self.battery, x, h);
+    }
+
+    fn recharge(&mut self) {
+        self.battery.recharge();
+    }
+
+    fn soe(&self) -> f64 {
+        self.battery.soe
+    }
+
+    fn soc(&self) -> f64 {
+        self.battery.soc
+    }
+
+    fn r0(&self) -> f64 {
+        self.battery.r0
+    }
+
+    fn full_energy(&self) -> f64 {
+        self.battery.params.energy_j()
+    }
+
+    fn full_loaded_voltage(&self, p: f64) -> Result<f64, ParamError> {
+        BatteryModel::full_loaded_voltage(&self.battery, p)
+    }
+
+    fn set_discharge_factor(&mut self, df: f64) -> Result<(), ParamError> {
+        self.battery.set_discharge_factor(df)
+    }
+
+    /// The battery's checks ([`RintBattery::validate_state`]), the reference consistent
+    /// with the parameters ([`OcvNear::is_consistent`]) and the reciprocals those of the
+    /// parameters.
+    fn validate_state(&self) -> Result<(), String> {
+        self.battery.validate_state()?;
+        if !self.ocv_ref.is_consistent(&self.battery.params) {
+            return Err("the open-circuit-voltage reference is inconsistent".into());
+        }
+        if self.rates != self.battery.reciprocals() {
+            return Err("the battery's reciprocals differ from its parameters'".into());
+        }
+        Ok(())
     }
 }
 

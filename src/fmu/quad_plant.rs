@@ -7,8 +7,11 @@
 
 use super::{built, err};
 use crate::battery::rint::check_discharge_factor;
+use crate::battery::thevenin::{TheveninParams, OCV_TABLE_NAME};
 use crate::model::{Environment, Log, Model, ModelError, VariableAccess};
-use crate::plant::params::{check_extra_loss, BatterySource, PlantParams, ThrustModelKind};
+use crate::plant::params::{
+    check_extra_loss, BatteryModelKind, BatterySource, PlantParams, ThrustModelKind,
+};
 use crate::plant::power::PowerParams;
 use crate::plant::quad::{Plant, PlantEvent, PlantInputs};
 use nalgebra::Vector3;
@@ -101,6 +104,11 @@ pub struct PlantVars {
     pub thrust_u_full: f64,
     pub rotor_tip_speed: f64,
     pub thrust_extra_loss: f64,
+    pub battery_model: i32,
+    pub battery_thevenin_R0: f64,
+    pub battery_thevenin_R1: f64,
+    pub battery_thevenin_C1: f64,
+    pub battery_thevenin_ocv_table: String,
 }
 
 include!(concat!(env!("OUT_DIR"), "/QuadPlant_variables.rs"));
@@ -118,8 +126,14 @@ pub struct QuadPlant {
 
 /// Reads a thrust-loss table: CSV rows `soe,loss`, `#` comments and a header allowed.
 pub fn read_loss_table(path: &Path) -> Result<Vec<(f64, f64)>, ModelError> {
-    let text = crate::files::read_parameter_file("thrust.loss_table", path)
-        .map_err(|e| ModelError(e.to_string()))?;
+    read_table("thrust.loss_table", "soe,loss", path)
+}
+
+/// Reads the table of the String parameter `name`: CSV rows of two numbers (`columns`, for
+/// the messages), `#` comments and a header allowed.
+fn read_table(name: &str, columns: &str, path: &Path) -> Result<Vec<(f64, f64)>, ModelError> {
+    let text =
+        crate::files::read_parameter_file(name, path).map_err(|e| ModelError(e.to_string()))?;
     let mut rows = Vec::new();
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
@@ -136,7 +150,7 @@ pub fn read_loss_table(path: &Path) -> Result<Vec<(f64, f64)>, ModelError> {
             None if rows.is_empty() && n == 0 => {} // a header
             None => {
                 return Err(ModelError(format!(
-                    "thrust.loss_table: {} line {}: expected 'soe,loss', got '{line}'",
+                    "{name}: {} line {}: expected '{columns}', got '{line}'",
                     path.display(),
                     n + 1
                 )))
@@ -178,10 +192,18 @@ impl QuadPlant {
             )?;
             p.loss_table = read_loss_table(&path)?;
         }
+        if !v.battery_thevenin_ocv_table.is_empty() {
+            let path = resource_path(
+                OCV_TABLE_NAME,
+                &v.battery_thevenin_ocv_table,
+                self.resource_dir.as_deref(),
+            )?;
+            p.thevenin.ocv_table = read_table(OCV_TABLE_NAME, "soc,ocv", &path)?;
+        }
         Ok(p)
     }
 
-    /// [`QuadPlant::params`] with the built-in loss table (no file is read).
+    /// [`QuadPlant::params`] with the built-in loss and OCV tables (no file is read).
     fn params_without_table(&self) -> Result<PlantParams, ModelError> {
         let v = &self.vars;
         let count = |name: &str, x: i32| {
@@ -200,7 +222,14 @@ impl QuadPlant {
             thrust_u_full: v.thrust_u_full,
             loss_table: PlantParams::default().loss_table,
             extra_loss: v.thrust_extra_loss,
+            battery_model: BatteryModelKind::from_code(v.battery_model).map_err(err)?,
             battery: super::rint_params!(v),
+            thevenin: TheveninParams {
+                r0: v.battery_thevenin_R0,
+                r1: v.battery_thevenin_R1,
+                c1: v.battery_thevenin_C1,
+                ocv_table: TheveninParams::default().ocv_table,
+            },
             power: PowerParams {
                 rotor_count: count("rotor.count", v.rotor_count)?,
                 rotor_radius: v.rotor_radius,
@@ -348,9 +377,10 @@ impl Model for QuadPlant {
         // passed their checks above).
         let own = plant.params();
         params.loss_table = own.loss_table.clone();
+        params.thevenin.ocv_table = own.thevenin.ocv_table.clone();
         params.extra_loss = own.extra_loss;
         params.battery.discharge_factor = own.battery.discharge_factor;
-        if params != *own || plant.battery().params() != &own.battery {
+        if params != *own || !plant.battery().agrees_with(own) {
             return Err(ModelError::new(
                 "the plant's own parameters differ from what its variables say",
             ));

@@ -6,10 +6,12 @@
 //! - [`ParamError`] and the `check_*` helpers: parameter validation with messages that name the
 //!   parameter by its public FMI name, e.g. `battery.capacity must be > 0, got -1`.
 //!
-//! - [`substep_count`]: the fixed-step substep rule shared by every integrator.
+//! - [`substep_count`]: the fixed-step substep rule shared by every integrator, and
+//!   [`rk4::rk4_step`]: the one RK4 step they all take.
 //!
 //! Bad parameters are always reported as errors, never silently clamped.
 
+pub mod rk4;
 pub mod rng;
 pub mod spline;
 

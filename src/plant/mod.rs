@@ -164,6 +164,7 @@
 //! 30% after 619 s (10.3 min, SOE 0.046).
 
 pub mod atmosphere;
+pub mod battery;
 pub mod charger;
 pub mod ground;
 pub mod params;
@@ -171,8 +172,9 @@ pub mod power;
 pub mod quad;
 pub mod rigid_body;
 
+pub use battery::PlantBattery;
 pub use ground::CrashCause;
-pub use params::{BatterySource, PlantParams, ThrustModelKind};
+pub use params::{BatteryModelKind, BatterySource, PlantParams, ThrustModelKind};
 pub use power::PowerParams;
 pub use quad::{Algebraic, Plant, PlantError, PlantEvent, PlantInputs, PlantOutputs};
 

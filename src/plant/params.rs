@@ -2,6 +2,7 @@
 
 use super::power::PowerParams;
 use crate::battery::rint::RintParams;
+use crate::battery::thevenin::TheveninParams;
 use crate::battery::thrust_loss::DEFAULT_SOE_LOSS_TABLE;
 use crate::math::{check_finite, check_non_negative, check_positive, check_range, ParamError};
 use serde::{Deserialize, Serialize};
@@ -33,6 +34,38 @@ impl BatterySource {
         match self {
             BatterySource::Internal => 0,
             BatterySource::External => 1,
+        }
+    }
+}
+
+/// `battery.model`: the equivalent circuit of the plant's internal battery.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BatteryModelKind {
+    /// 0: the paper's Rint battery, eqs. (2)-(8) (default).
+    Rint,
+    /// 1: the Thevenin battery, R0 plus one RC branch, tabulated OCV(SOC)
+    /// ([`crate::battery::thevenin`]).
+    Thevenin,
+}
+
+impl BatteryModelKind {
+    /// From the FMI Integer code (rint = 0, thevenin = 1).
+    pub fn from_code(code: i32) -> Result<Self, ParamError> {
+        match code {
+            0 => Ok(BatteryModelKind::Rint),
+            1 => Ok(BatteryModelKind::Thevenin),
+            _ => Err(ParamError::new(
+                "battery.model",
+                format!("must be 0 (rint) or 1 (thevenin), got {code}"),
+            )),
+        }
+    }
+
+    /// The FMI Integer code.
+    pub fn code(self) -> i32 {
+        match self {
+            BatteryModelKind::Rint => 0,
+            BatteryModelKind::Thevenin => 1,
         }
     }
 }
@@ -103,8 +136,14 @@ pub struct PlantParams {
     /// `lambda = (1 - loss) (1 - extra_loss)`, for a damaged propeller or a test of a
     /// sudden effectiveness drop. Default 0.
     pub extra_loss: f64,
-    /// `battery.*`: the internal Rint battery.
+    /// `battery.model`. Default rint.
+    pub battery_model: BatteryModelKind,
+    /// `battery.*`: the internal Rint battery; with `battery.model = thevenin` only
+    /// `battery.capacity`, `battery.soe_init` (the initial SOC) and
+    /// `battery.discharge_factor` are used (all are checked either way).
     pub battery: RintParams,
+    /// `battery.thevenin.*`: the Thevenin circuit (`battery.model = thevenin`).
+    pub thevenin: TheveninParams,
     /// `rotor.*`, `power.*`: the power model.
     pub power: PowerParams,
     /// `pad.x`, m. Default 0.
@@ -137,7 +176,9 @@ impl Default for PlantParams {
             thrust_u_full: 0.0,
             loss_table: DEFAULT_SOE_LOSS_TABLE.to_vec(),
             extra_loss: 0.0,
+            battery_model: BatteryModelKind::Rint,
             battery: RintParams::default(),
+            thevenin: TheveninParams::default(),
             power: PowerParams::default(),
             pad_x: 0.0,
             pad_y: 0.0,
@@ -179,6 +220,21 @@ impl PlantParams {
         check_non_negative("thrust.K_U", self.thrust_k_u)?;
         check_non_negative("thrust.u_full", self.thrust_u_full)?;
         self.battery.validate()?;
+        if self.battery_model == BatteryModelKind::Thevenin {
+            self.thevenin.validate()?;
+            // RK4 is stable on dU_1/dt = -U_1 / (R1 C1) for hs / (R1 C1) < 2.78; a time
+            // constant of at least one internal step keeps hs / (R1 C1) <= 1.
+            let tau = self.thevenin.r1 * self.thevenin.c1;
+            if tau < self.step_max {
+                return Err(ParamError::new(
+                    "battery.thevenin.C1",
+                    format!(
+                        "gives the RC branch a time constant R1 C1 = {tau} s, below                          step_max = {} s: the internal steps cannot resolve it",
+                        self.step_max
+                    ),
+                ));
+            }
+        }
         self.power.validate()?;
         check_finite("pad.x", self.pad_x)?;
         check_finite("pad.y", self.pad_y)?;

@@ -2,16 +2,18 @@
 //! charger, integrated by fixed-step RK4 (see the module docs of [`crate::plant`]).
 
 use super::atmosphere::DensityNear;
+use super::battery::{each_model, PlantBattery};
 use super::charger::{on_pad, Charger};
 use super::ground::{classify_touchdown, lifts_off, CrashCause, Touchdown};
 use super::params::{BatterySource, PlantParams, ThrustModelKind};
 use super::power::PowerModel;
 use super::rigid_body::{
     acceleration_from, body_z_axis, level_keep_yaw, normalize, quat_derivative,
-    thrustless_acceleration, StateVec, IP, IQ, ISOC, ISOE, IV, IW,
+    thrustless_acceleration, StateVec, IB, IP, IQ, IV, IW,
 };
-use crate::battery::rint::{Electrical, OcvNear, Reciprocals, RintBattery};
-use crate::battery::thrust_loss::{loaded_voltage_full, ThrustLossModel};
+use crate::battery::model::{BatteryModel, BatteryState, Electrical, BATTERY_STATES};
+use crate::battery::thrust_loss::ThrustLossModel;
+use crate::math::rk4::rk4_step;
 use crate::math::{substep_count, ParamError, StepError};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -257,6 +259,8 @@ pub struct Algebraic {
     /// Total axial flow through the rotors `v_i + V_perp`, m/s (the root of the power
     /// model's induced-velocity equation; 0 without thrust).
     pub flow: f64,
+    /// Derivative of the internal battery's state at this point (zero in external mode).
+    pub battery_rate: BatteryState,
 }
 
 /// Rising-edge flags so that each event kind is reported once per occurrence.
@@ -279,21 +283,20 @@ struct Ctx {
     ext_voltage: f64,
     ext_soe: f64,
     power: PowerModel,
-    rates: Reciprocals,
     /// `g e3 + f_e / m` (eq. (1)).
     thrustless: Vector3<f64>,
     inv_mass: f64,
 }
 
-/// The references of the density and U_oc expansions ([`DensityNear`], [`OcvNear`]: the
-/// formulas to rounding, without a `powf` or an `exp` per evaluation). Part of the state:
-/// moved to the state an internal step starts from when that state is no longer
-/// [covered](DensityNear::covers), and only then, so a run does not depend on where the
-/// communication points fall, and a restored state continues bit for bit.
+/// The reference of the density expansion ([`DensityNear`]: the formula to rounding,
+/// without a `powf` per evaluation). Part of the state: moved to the altitude an internal
+/// step starts from when that altitude is no longer [covered](DensityNear::covers), and
+/// only then, so a run does not depend on where the communication points fall, and a
+/// restored state continues bit for bit. The battery keeps the references of its own
+/// expansions the same way ([`BatteryModel::begin_substep`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 struct Anchor {
     rho: DensityNear,
-    ocv: OcvNear,
 }
 
 /// The body z axis `R e3` (NED) at the attitude of `x`.
@@ -307,7 +310,7 @@ fn axis(x: &StateVec) -> Vector3<f64> {
 pub struct Plant {
     params: PlantParams,
     loss_model: ThrustLossModel,
-    battery: RintBattery,
+    battery: PlantBattery,
     pos: Vector3<f64>,
     vel: Vector3<f64>,
     att: [f64; 4],
@@ -332,18 +335,18 @@ impl Plant {
     /// zero rates, battery at `soe_init`.
     pub fn new(params: PlantParams) -> Result<Plant, PlantError> {
         params.validate()?;
+        let battery = PlantBattery::new(&params)?;
         let loss_model = match params.thrust_model {
             ThrustModelKind::SoeSpline => ThrustLossModel::soe_spline(&params.loss_table)?,
             ThrustModelKind::Voltage => {
                 let u_full = if params.thrust_u_full > 0.0 {
                     params.thrust_u_full
                 } else {
-                    loaded_voltage_full(&params.battery, params.hover_power())?
+                    battery.full_loaded_voltage(params.hover_power())?
                 };
                 ThrustLossModel::voltage(params.thrust_k_u, u_full)?
             }
         };
-        let battery = RintBattery::new(params.battery.clone())?;
         let pos = Vector3::from(params.init_pos);
         let on_ground = pos.z >= 0.0;
         let mut plant = Plant {
@@ -354,7 +357,7 @@ impl Plant {
             omega: Vector3::zeros(),
             on_ground,
             crashed: false,
-            depleted_in_flight: !on_ground && battery.soe <= 0.0,
+            depleted_in_flight: !on_ground && battery.depleted(),
             // A plant starting in the air or with a pack below full has flown already.
             charger: Charger::new(!on_ground || params.battery.soe_init < 1.0),
             flags: EventFlags::default(),
@@ -362,18 +365,18 @@ impl Plant {
             flow: 0.0, // the cold start
             anchor: Anchor {
                 rho: DensityNear::new(-pos.z),
-                ocv: battery.ocv_near(battery.soe),
             },
             last: Algebraic {
                 thrust: 0.0,
                 lambda: 1.0,
                 power: 0.0,
                 electrical: battery.electrical(0.0),
-                soe: battery.soe,
-                soc: battery.soc,
+                soe: battery.soe(),
+                soc: battery.soc(),
                 brownout: false,
                 no_voltage: false,
                 flow: 0.0,
+                battery_rate: BatteryState::zeros(),
             },
             battery,
             params,
@@ -389,7 +392,7 @@ impl Plant {
     }
 
     /// The internal battery.
-    pub fn battery(&self) -> &RintBattery {
+    pub fn battery(&self) -> &PlantBattery {
         &self.battery
     }
 
@@ -412,7 +415,7 @@ impl Plant {
     pub fn outputs(&self) -> PlantOutputs {
         let a = &self.last;
         let (r0, soe, soc) = match self.params.battery_source {
-            BatterySource::Internal => (self.battery.r0, self.battery.soe, self.battery.soc),
+            BatterySource::Internal => (self.battery.r0(), self.battery.soe(), self.battery.soc()),
             BatterySource::External => (0.0, a.soe, a.soc),
         };
         PlantOutputs {
@@ -445,8 +448,8 @@ impl Plant {
             x[IQ + i] = self.att[i];
         }
         x.fixed_rows_mut::<3>(IW).copy_from(&self.omega);
-        x[ISOE] = self.battery.soe;
-        x[ISOC] = self.battery.soc;
+        x.fixed_rows_mut::<BATTERY_STATES>(IB)
+            .copy_from(&self.battery.state());
         x
     }
 
@@ -459,7 +462,6 @@ impl Plant {
             ext_voltage: inputs.ext_voltage,
             ext_soe: inputs.ext_soe,
             power: PowerModel::new(&self.params.power),
-            rates: self.battery.reciprocals(),
             thrustless: thrustless_acceleration(
                 self.params.mass,
                 self.params.g,
@@ -474,25 +476,24 @@ impl Plant {
         (1.0 - self.loss_model.loss(soe, u_l)) * (1.0 - self.params.extra_loss)
     }
 
-    /// Moves the anchor to the state `x` an internal step starts from if `x` is not covered.
-    fn reanchor(&mut self, x: &StateVec) {
-        let (h, soe) = (-x[IP + 2], x[ISOE]);
+    /// Moves the expansion references to the state `x` an internal step starts from where
+    /// `x` is not covered: the density's here, the battery's by the battery.
+    fn move_references(&mut self, x: &StateVec) {
+        let h = -x[IP + 2];
         if !self.anchor.rho.covers(h) {
             self.anchor.rho = DensityNear::new(h);
         }
-        if !self.anchor.ocv.covers(self.battery.params(), soe) {
-            self.anchor.ocv = self.battery.ocv_near(soe);
-        }
+        self.battery.begin_substep();
     }
 
-    /// [`Plant::algebraic`] at a state on its own (the outputs), the anchor unchanged.
+    /// [`Plant::algebraic`] at a state on its own (the outputs), the references unchanged.
     fn algebraic_at(&self, x: &StateVec, ctx: &Ctx) -> Algebraic {
         self.algebraic(x, ctx, &axis(x), self.flow)
     }
 
     /// Thrust, power and battery operating point at state `x` with body z axis `b3` (see the
-    /// module docs); density and U_oc by the expansions about the anchor; the
-    /// induced-velocity iteration starts from the axial flow `start` (NaN: cold).
+    /// module docs); density by the expansion about its reference; the induced-velocity
+    /// iteration starts from the axial flow `start` (NaN: cold).
     #[inline(always)]
     fn algebraic(&self, x: &StateVec, ctx: &Ctx, b3: &Vector3<f64>, start: f64) -> Algebraic {
         let rho = self.anchor.rho.at(-x[IP + 2]);
@@ -510,60 +511,8 @@ impl Plant {
         };
         match self.params.battery_source {
             BatterySource::Internal => {
-                let soe = x[ISOE];
-                let ocv = self.anchor.ocv.at(self.battery.params(), soe);
-                let electrical = |p: f64| self.battery.electrical_with_ocv(ocv, soe, p);
-                let (lam_c, p, e) = if !self.loss_model.uses_voltage() {
-                    // SOE spline: lambda from the state, no loop.
-                    let lam = self.effectiveness(soe, 0.0);
-                    let p = demand(lam);
-                    (lam, p, electrical(p))
-                } else if treq > 0.0 {
-                    // Algebraic loop lambda -> P -> U_L -> lambda: fixed point from
-                    // lambda = 1 (contraction factor ~0.03 at the defaults).
-                    let mut lam = 1.0;
-                    for _ in 0..8 {
-                        let e = electrical(demand(lam));
-                        let new = self.effectiveness(soe, e.voltage);
-                        let done = (new - lam).abs() <= 1e-12;
-                        lam = new;
-                        if done {
-                            break;
-                        }
-                    }
-                    let p = demand(lam);
-                    (lam, p, electrical(p))
-                } else {
-                    // No thrust requested: P = avionics whatever lambda is.
-                    let p = demand(0.0);
-                    let e = electrical(p);
-                    (self.effectiveness(soe, e.voltage), p, e)
-                };
-                let depleted = soe <= 0.0;
-                let beta = if e.limited {
-                    let av = self.params.power.avionics;
-                    if p > av && e.power_delivered > av {
-                        ((e.power_delivered - av) / (p - av))
-                            .powf(2.0 / 3.0)
-                            .min(1.0)
-                    } else {
-                        0.0
-                    }
-                } else {
-                    1.0
-                };
-                let lambda = lam_c * beta;
-                Algebraic {
-                    thrust: lambda * treq,
-                    lambda,
-                    power: p,
-                    electrical: e,
-                    soe: soe.clamp(0.0, 1.0),
-                    soc: x[ISOC].clamp(0.0, 1.0),
-                    brownout: e.limited && !depleted,
-                    no_voltage: false,
-                    flow: flow.get(),
-                }
+                let xb = x.fixed_rows::<BATTERY_STATES>(IB).into_owned();
+                each_model!(&self.battery, bat => self.internal_algebraic(bat, &xb, treq, &demand, &flow))
             }
             BatterySource::External => {
                 let u = ctx.ext_voltage;
@@ -589,8 +538,78 @@ impl Plant {
                     brownout: false,
                     no_voltage,
                     flow: flow.get(),
+                    battery_rate: BatteryState::zeros(),
                 }
             }
+        }
+    }
+
+    /// The internal-battery part of [`Plant::algebraic`] (module docs, steps 4-6) for the
+    /// model `bat` at its stage state `xb`, requested thrust `treq`; `demand(lambda)` is the
+    /// power for thrust `lambda treq`, whose last axial flow it keeps in `flow`.
+    #[inline(always)]
+    fn internal_algebraic<B: BatteryModel>(
+        &self,
+        bat: &B,
+        xb: &BatteryState,
+        treq: f64,
+        demand: &impl Fn(f64) -> f64,
+        flow: &Cell<f64>,
+    ) -> Algebraic {
+        let stage = bat.stage(xb);
+        let soe = bat.stage_soe(&stage);
+        let electrical = |p: f64| bat.operating_point(&stage, p);
+        let (lam_c, p, e) = if !self.loss_model.uses_voltage() {
+            // SOE spline: lambda from the state, no loop.
+            let lam = self.effectiveness(soe, 0.0);
+            let p = demand(lam);
+            (lam, p, electrical(p))
+        } else if treq > 0.0 {
+            // Algebraic loop lambda -> P -> U_L -> lambda: fixed point from
+            // lambda = 1 (contraction factor ~0.03 at the defaults).
+            let mut lam = 1.0;
+            for _ in 0..8 {
+                let e = electrical(demand(lam));
+                let new = self.effectiveness(soe, e.voltage);
+                let done = (new - lam).abs() <= 1e-12;
+                lam = new;
+                if done {
+                    break;
+                }
+            }
+            let p = demand(lam);
+            (lam, p, electrical(p))
+        } else {
+            // No thrust requested: P = avionics whatever lambda is.
+            let p = demand(0.0);
+            let e = electrical(p);
+            (self.effectiveness(soe, e.voltage), p, e)
+        };
+        let depleted = bat.stage_depleted(&stage);
+        let beta = if e.limited {
+            let av = self.params.power.avionics;
+            if p > av && e.power_delivered > av {
+                ((e.power_delivered - av) / (p - av))
+                    .powf(2.0 / 3.0)
+                    .min(1.0)
+            } else {
+                0.0
+            }
+        } else {
+            1.0
+        };
+        let lambda = lam_c * beta;
+        Algebraic {
+            thrust: lambda * treq,
+            lambda,
+            power: p,
+            electrical: e,
+            soe: soe.clamp(0.0, 1.0),
+            soc: bat.stage_soc(&stage).clamp(0.0, 1.0),
+            brownout: e.limited && !depleted,
+            no_voltage: false,
+            flow: flow.get(),
+            battery_rate: bat.derivative(&stage, &e),
         }
     }
 
@@ -617,9 +636,8 @@ impl Plant {
             }
         }
         if self.params.battery_source == BatterySource::Internal {
-            let (ds, dc) = self.battery.derivatives_with(&a.electrical, &ctx.rates);
-            dx[ISOE] = ds;
-            dx[ISOC] = dc;
+            dx.fixed_rows_mut::<BATTERY_STATES>(IB)
+                .copy_from(&a.battery_rate);
         }
         dx
     }
@@ -720,7 +738,7 @@ impl Plant {
             self.omega = inputs.omega_cmd;
         }
         let mut x0 = self.state_vec();
-        self.reanchor(&x0);
+        self.move_references(&x0);
         let mut b1 = axis(&x0);
         let mut a1 = self.algebraic(&x0, &ctx, &b1, self.flow);
         if self.on_ground && !self.crashed {
@@ -745,14 +763,13 @@ impl Plant {
         // the one before (the first from the last stage of the previous internal step):
         // the same root to rounding, found in fewer iterations.
         let k1 = self.derivative(&x0, &ctx, &a1, &b1);
-        let x2 = x0 + k1 * (0.5 * hs);
-        let (k2, f2) = self.slope(&x2, &ctx, a1.flow);
-        let x3 = x0 + k2 * (0.5 * hs);
-        let (k3, f3) = self.slope(&x3, &ctx, f2);
-        let x4 = x0 + k3 * hs;
-        let (k4, f4) = self.slope(&x4, &ctx, f3);
-        self.flow = f4;
-        let x = x0 + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (hs / 6.0);
+        let mut flow = a1.flow;
+        let x = rk4_step(&x0, hs, k1, |xs| {
+            let (k, f) = self.slope(xs, &ctx, flow);
+            flow = f;
+            k
+        });
+        self.flow = flow;
 
         // Write back.
         if !ctx.held {
@@ -763,9 +780,8 @@ impl Plant {
         }
         let internal = self.params.battery_source == BatterySource::Internal;
         if internal {
-            self.battery.soe = x[ISOE];
-            self.battery.soc = x[ISOC];
-            self.battery.end_substep(hs);
+            let xb = x.fixed_rows::<BATTERY_STATES>(IB).into_owned();
+            self.battery.end_substep(&xb, hs);
         }
 
         // Touchdown.
@@ -791,7 +807,7 @@ impl Plant {
 
         // Depletion, brownout, missing external voltage (rising edges).
         if internal {
-            if self.battery.soe <= 0.0 {
+            if self.battery.depleted() {
                 if !self.flags.depleted {
                     events.push(PlantEvent::Depleted {
                         airborne: !self.on_ground,
@@ -857,7 +873,8 @@ impl Plant {
     }
 
     /// Checks of a state restored from bytes: finite, normalized attitude, the battery's
-    /// checks ([`RintBattery::validate_state`]), expansion references consistent.
+    /// checks ([`BatteryModel::validate_state`], its model the one the parameters name),
+    /// the density reference consistent.
     pub fn validate_state(&self) -> Result<(), String> {
         self.params
             .validate()
@@ -878,10 +895,15 @@ impl Plant {
             return Err(format!("the attitude quaternion has norm {n}, not 1"));
         }
         self.battery.validate_state()?;
-        if !(self.anchor.rho.is_consistent()
-            && self.anchor.ocv.is_consistent(self.battery.params()))
-        {
-            return Err("the density or open-circuit-voltage reference is inconsistent".into());
+        if self.battery.kind() != self.params.battery_model {
+            return Err(format!(
+                "the battery is a {:?} model, but battery.model says {:?}",
+                self.battery.kind(),
+                self.params.battery_model
+            ));
+        }
+        if !self.anchor.rho.is_consistent() {
+            return Err("the density reference is inconsistent".into());
         }
         Ok(())
     }

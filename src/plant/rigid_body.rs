@@ -13,11 +13,16 @@
 //!
 //! The integrated state is one fixed-size vector (no allocation), layout below.
 
+use crate::battery::model::BATTERY_STATES;
 use nalgebra::{SVector, Vector3};
 
+/// Length of [`StateVec`]: the 13 rigid-body states and the battery's.
+pub const STATE_LEN: usize = IB + BATTERY_STATES;
+
 /// Integrated state: position (0..3), velocity (3..6), quaternion w, x, y, z (6..10),
-/// body rates (10..13), SOE (13), SOC (14).
-pub type StateVec = SVector<f64, 15>;
+/// body rates (10..13), the battery model's state (13..15, its meaning the model's:
+/// [`crate::battery::model::BatteryModel::state`]).
+pub type StateVec = SVector<f64, STATE_LEN>;
 /// Index of p_x in [`StateVec`].
 pub const IP: usize = 0;
 /// Index of v_x.
@@ -26,10 +31,8 @@ pub const IV: usize = 3;
 pub const IQ: usize = 6;
 /// Index of omega_x.
 pub const IW: usize = 10;
-/// Index of SOE.
-pub const ISOE: usize = 13;
-/// Index of SOC.
-pub const ISOC: usize = 14;
+/// Index of the first of the battery's [`BATTERY_STATES`] slots.
+pub const IB: usize = 13;
 
 /// Body z axis in NED, `R e3`, for a (not necessarily unit) quaternion (w, x, y, z).
 pub fn body_z_axis(q: &[f64; 4]) -> Vector3<f64> {
