@@ -496,16 +496,16 @@
       <Unknown index="21" dependencies=""/>
       <Unknown index="22" dependencies=""/>
       <Unknown index="23" dependencies=""/>
-      <Unknown index="24" dependencies="1 5 10 38 39 42 43 46 47 48 52 53 54 55 56 60 62 63 64 65 66 68 74 76"/>
-      <Unknown index="25" dependencies="1 5 10 38 39 42 43 46 47 48 52 53 54 55 56 60 62 63 64 65 66 68 74 76"/>
-      <Unknown index="26" dependencies="1 5 10 38 39 42 43 46 47 48 52 53 54 55 56 60 62 63 64 65 66 68 74 76"/>
-      <Unknown index="27" dependencies="1 5 10 38 39 42 43 46 47 48 52 53 54 55 56 60 62 63 64 65 66 68 74 76"/>
-      <Unknown index="28" dependencies="10 46 60"/>
+      <Unknown index="24" dependencies="1 5 10 38 39 42 43 46 47 48 52 53 54 55 56 60 62 63 64 65 66 68 74 76 77 78 81"/>
+      <Unknown index="25" dependencies="1 5 10 38 39 42 43 46 47 48 52 53 54 55 56 60 62 63 64 65 66 68 74 76 77 78 81"/>
+      <Unknown index="26" dependencies="1 5 10 38 39 42 43 46 47 48 52 53 54 55 56 60 62 63 64 65 66 68 74 76 77 78 81"/>
+      <Unknown index="27" dependencies="1 5 10 38 39 42 43 46 47 48 52 53 54 55 56 60 62 63 64 65 66 68 74 76 77 78 81"/>
+      <Unknown index="28" dependencies="10 46 60 77 81"/>
       <Unknown index="29" dependencies="10 46 60"/>
-      <Unknown index="30" dependencies="1 5 9 38 39 42 43 46 47 48 52 53 54 55 56 60 62 63 64 65 66 68 74 76"/>
-      <Unknown index="31" dependencies="9 46 52 53 54 55 60"/>
-      <Unknown index="32" dependencies="1 5 9 10 38 39 42 43 46 47 48 52 53 54 55 56 60 62 63 64 65 66 68 74 76"/>
-      <Unknown index="33" dependencies="46 56"/>
+      <Unknown index="30" dependencies="1 5 9 38 39 42 43 46 47 48 52 53 54 55 56 60 62 63 64 65 66 68 74 76 77 78 81"/>
+      <Unknown index="31" dependencies="9 46 52 53 54 55 60 77 81"/>
+      <Unknown index="32" dependencies="1 5 9 10 38 39 42 43 46 47 48 52 53 54 55 56 60 62 63 64 65 66 68 74 76 77 78 81"/>
+      <Unknown index="33" dependencies="46 56 78"/>
       <Unknown index="34" dependencies="42"/>
       <Unknown index="35" dependencies=""/>
       <Unknown index="36" dependencies=""/>

@@ -242,7 +242,11 @@ fn plant_initial_unknowns_declare_the_dependencies_of_the_model() {
         "loss.csv",
         "soe,loss\n0.0,0.5\n0.2,0.3\n0.5,0.1\n0.8,0.03\n1.0,0.0\n",
     );
-    let strings = BTreeMap::from([("thrust.loss_table", vec![table])]);
+    let ocv_table = write(&dir, "ocv.csv", "soc,ocv\n0.0,11.0\n0.5,15.0\n1.0,16.6\n");
+    let strings = BTreeMap::from([
+        ("thrust.loss_table", vec![table]),
+        ("battery.thevenin.ocv_table", vec![ocv_table]),
+    ]);
     let armed = |soe: f64| {
         vec![
             ("armed", Val::Boolean(true)),
@@ -262,7 +266,18 @@ fn plant_initial_unknowns_declare_the_dependencies_of_the_model() {
         ("thrust_cmd", Val::Real(16.0)),
         ("thrust_model", Val::Integer(1)),
     ]);
-    let points = vec![vec![], armed(0.5), external, airborne];
+    let thevenin = |mut point: Vec<(&'static str, Val)>| {
+        point.push(("battery.model", Val::Integer(1)));
+        point
+    };
+    let points = vec![
+        vec![],
+        armed(0.5),
+        external,
+        airborne.clone(),
+        thevenin(armed(0.5)),
+        thevenin(airborne),
+    ];
     check_description::<QuadPlant>("QuadPlant.xml", &Environment::default(), &points, &strings);
 }
 
