@@ -180,3 +180,5 @@ pub use quad::{Algebraic, Plant, PlantError, PlantEvent, PlantInputs, PlantOutpu
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod thevenin_tests;

@@ -229,7 +229,8 @@ impl PlantParams {
                 return Err(ParamError::new(
                     "battery.thevenin.C1",
                     format!(
-                        "gives the RC branch a time constant R1 C1 = {tau} s, below                          step_max = {} s: the internal steps cannot resolve it",
+                        "gives the RC branch a time constant R1 C1 = {tau} s, below \
+                         step_max = {} s: the internal steps cannot resolve it",
                         self.step_max
                     ),
                 ));
