@@ -125,14 +125,14 @@ impl ThrustLossModel {
     /// Thrust loss 1 - lambda in [0, MAX_LOSS] for state of energy `soe` and loaded voltage
     /// `u_l` (each model uses one of them).
     pub fn loss(&self, soe: f64, u_l: f64) -> f64 {
-        let l = match self {
-            ThrustLossModel::SoeSpline(s) => s.eval(soe.clamp(0.0, 1.0)),
+        let loss = match self {
+            ThrustLossModel::SoeSpline(spline) => spline.eval(soe.clamp(0.0, 1.0)),
             ThrustLossModel::Voltage { k_u, u_full } => k_u * (1.0 - u_l / u_full),
         };
-        if l.is_nan() {
+        if loss.is_nan() {
             return MAX_LOSS; // only for NaN u_l; the plant never passes one
         }
-        l.clamp(0.0, MAX_LOSS)
+        loss.clamp(0.0, MAX_LOSS)
     }
 
     /// True when the loss depends on the loaded voltage (an algebraic loop in the plant).

@@ -1,5 +1,7 @@
 //! QuadPlant physics: the quadrotor of the paper's eq. (1), its propulsion power
-//! (docs/equations.md, "Power"; the paper's ref. \[7\]), the Rint battery of eqs. (2)-(8), the battery-to-thrust coupling
+//! (docs/equations.md, "Power"; the paper's ref. \[7\]), the Rint battery of eqs. (2)-(8)
+//! (or, with `battery.model = 1`, the Thevenin battery of [`crate::battery::thevenin`], behind
+//! the same interface [`crate::battery::model::BatteryModel`], see [`battery`]), the battery-to-thrust coupling
 //! of section 2.3 / eq. (9), ground contact and the charging pad, integrated by fixed-step
 //! RK4. Plain safe Rust, no FMI here: the FMU model `crate::fmu::quad_plant` drives
 //! [`Plant`].
@@ -17,7 +19,8 @@
 //!
 //! # State
 //! `p` (3), `v` (3), attitude quaternion `q = (w, x, y, z)` body to NED (Hamilton), body
-//! rates `omega` (3), battery SOE, SOC, R0 and its noise generator, `on_ground`, `crashed`,
+//! rates `omega` (3), the internal battery's state (Rint: SOE, SOC, R0 and its noise
+//! generator; Thevenin: SOC and the RC voltage U_1), `on_ground`, `crashed`,
 //! a "depleted in flight" flag, the charger (timer, `charge_complete`, `charge_count`), event
 //! edge flags, the simulated time and the algebraic outputs (evaluated at the state at the
 //! end of the last step with that step's inputs; at initialization, at the initial state
@@ -102,7 +105,9 @@
 //! `d omega/dt = (omega_cmd - omega) / rate_time_constant` if `rate_time_constant > 0`,
 //! else 0 (omega is set to omega_cmd at the start of each internal step).
 //! Internal battery: `dSOE/dt = -df (P_del + I^2 R0) / (3600 battery.energy)`,
-//! `dSOC/dt = -df I / (3600 battery.capacity)`, `df = battery.discharge_factor`.
+//! `dSOC/dt = -df I / (3600 battery.capacity)`, `df = battery.discharge_factor` (Thevenin:
+//! `dSOC/dt` the same, `dU_1/dt = I / C1 - U_1 / (R1 C1)`, its operating point with
+//! `OCV(SOC) - U_1` for `U_oc`; [`crate::battery::thevenin`]).
 //!
 //! # Integration
 //! A communication step h (finite, > 0) is split into
@@ -114,8 +119,9 @@
 //! 2. Algebraic part at the start state. If on the ground and not crashed and
 //!    `g - (T/m) b3_z + f_e,z / m < 0`: lift-off (on_ground = false, held = false,
 //!    `charge_complete` cleared if armed, event), omega = omega_cmd when there is no lag.
-//! 3. Classic RK4 on the 15-vector (p, v, q, omega, SOE, SOC) with R0 and the inputs
-//!    held: `k1 = f(x0)`, `k2 = f(x0 + hs/2 k1)`, `k3 = f(x0 + hs/2 k2)`,
+//! 3. Classic RK4 ([`crate::math::rk4::rk4_step`]) on the 15-vector (p, v, q, omega and
+//!    the battery's two states, Rint SOE and SOC, Thevenin SOC and U_1) with R0 and the
+//!    inputs held: `k1 = f(x0)`, `k2 = f(x0 + hs/2 k1)`, `k3 = f(x0 + hs/2 k2)`,
 //!    `k4 = f(x0 + hs k3)`, `x = x0 + hs/6 (k1 + 2 k2 + 2 k3 + k4)`. Every evaluation takes
 //!    the density and `exp(-gamma SOE)` from series expansions about a reference altitude
 //!    and SOE (the formulas to rounding: [`atmosphere::DensityNear`],
@@ -127,7 +133,7 @@
 //!    Euler-Maruyama of eq. (5): `R0 <- max(R0 + r0_drift hs + r0_sigma sqrt(hs) N,
 //!    r0_init)`, N one standard normal of the generator ([`crate::math::rng`]:
 //!    xoshiro256** seeded by SplitMix64, Marsaglia's polar method), no draw if
-//!    `r0_sigma = 0`. (External mode: none of this.)
+//!    `r0_sigma = 0`. (Thevenin: SOC clamped to [0, 1]. External mode: none of this.)
 //! 5. Touchdown if airborne and z > 0: speed = |v|, z = 0, v = 0, omega = 0, attitude
 //!    levelled keeping the yaw, on_ground. Crash (`crashed`, stays down for good, no more
 //!    thrust) if speed > `max_touchdown_speed` or the battery was depleted in flight,
@@ -135,7 +141,8 @@
 //! 6. Depletion (internal SOE <= 0): event once; if airborne, "depleted in flight" is set.
 //! 7. Charger ([`charger`]): if disarmed, on the ground, not crashed and within `pad.radius`
 //!    of (`pad.x`, `pad.y`) and not `charge_complete`: timer += hs, else timer = 0; when the
-//!    timer reaches `charge_time` (within 1e-9 s): SOE = SOC = 1, R0 = r0_init,
+//!    timer reaches `charge_time` (within 1e-9 s): SOE = SOC = 1, R0 = r0_init (Thevenin:
+//!    SOC = 1, U_1 = 0),
 //!    `charge_complete` = true (until the next take-off), `charge_count` += 1.
 //!
 //! With this rule every communication step that is a multiple of step_max runs exactly the

@@ -449,8 +449,8 @@ mod tests {
     fn induced_velocity_is_smooth_at_the_last_bit() {
         // One ulp more of v_h moves the root by about one ulp, not by the iteration's
         // tolerance: the iteration converges to the root to rounding, it does not stop
-        // somewhere within 1e-12 of it (a safeguard that bisected on a rounding-level
-        // undershoot did, and made the plant's power jump by 1e-12 between neighbours).
+        // somewhere within 1e-12 of it (as a safeguard that bisects on a rounding-level
+        // undershoot would, making the plant's power jump by 1e-12 between neighbours).
         let mut rng = crate::math::rng::Rng::new(11);
         let mut worst = 0.0f64;
         for _ in 0..20_000 {

@@ -499,15 +499,15 @@ impl Plant {
         let rho = self.anchor.rho.at(-x[IP + 2]);
         let up = -b3;
         let v = Vector3::new(x[IV], x[IV + 1], x[IV + 2]);
-        let pw = &ctx.power;
+        let power_model = &ctx.power;
         let treq = ctx.thrust_req;
         // Each power evaluation starts from the root of the previous one (the voltage law's
         // loop evaluates several), the first from `start`.
         let flow = Cell::new(start);
         let demand = |lam: f64| {
-            let b = pw.power_from(lam * treq, rho, &v, &up, flow.get());
-            flow.set(b.flow);
-            b.total
+            let breakdown = power_model.power_from(lam * treq, rho, &v, &up, flow.get());
+            flow.set(breakdown.flow);
+            breakdown.total
         };
         match self.params.battery_source {
             BatterySource::Internal => {

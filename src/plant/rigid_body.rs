@@ -48,12 +48,12 @@ pub fn body_z_axis(q: &[f64; 4]) -> Vector3<f64> {
 /// `0.5 q (x) (0, omega)`.
 pub fn quat_derivative(q: &[f64; 4], w: &Vector3<f64>) -> [f64; 4] {
     let [qw, qx, qy, qz] = *q;
-    let (p, r_, s) = (w.x, w.y, w.z);
+    let (wx, wy, wz) = (w.x, w.y, w.z);
     [
-        -0.5 * (qx * p + qy * r_ + qz * s),
-        0.5 * (qw * p + qy * s - qz * r_),
-        0.5 * (qw * r_ + qz * p - qx * s),
-        0.5 * (qw * s + qx * r_ - qy * p),
+        -0.5 * (qx * wx + qy * wy + qz * wz),
+        0.5 * (qw * wx + qy * wz - qz * wy),
+        0.5 * (qw * wy + qz * wx - qx * wz),
+        0.5 * (qw * wz + qx * wy - qy * wx),
     ]
 }
 
@@ -170,9 +170,9 @@ mod tests {
         }
         assert!((yaw(&q) - 1.0).abs() < 1e-12, "{}", yaw(&q));
         let tilted = normalize(&[0.9, 0.3, 0.1, 0.2]);
-        let l = level_keep_yaw(&tilted);
-        assert!((yaw(&l) - yaw(&tilted)).abs() < 1e-12);
-        assert!((body_z_axis(&l) - Vector3::new(0.0, 0.0, 1.0)).norm() < 1e-15);
+        let level = level_keep_yaw(&tilted);
+        assert!((yaw(&level) - yaw(&tilted)).abs() < 1e-12);
+        assert!((body_z_axis(&level) - Vector3::new(0.0, 0.0, 1.0)).norm() < 1e-15);
         assert_eq!(normalize(&[0.0; 4]), [1.0, 0.0, 0.0, 0.0]);
         assert_eq!(normalize(&[-2.0, 0.0, 0.0, 0.0]), [1.0, 0.0, 0.0, 0.0]);
     }
