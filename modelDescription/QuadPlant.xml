@@ -422,7 +422,7 @@
     </ScalarVariable>
     <!-- 77 -->
     <ScalarVariable name="battery.model" valueReference="77" causality="parameter" variability="fixed"
-      description="Internal battery model: 0 Rint (eqs. (2)-(8), battery.*), 1 Thevenin (R0 plus one RC branch, tabulated OCV(SOC), battery.thevenin.*; uses battery.capacity, battery.soe_init as the initial SOC and battery.discharge_factor)">
+      description="Internal battery model: 0 rint (the paper's Rint battery, eqs. (2)-(8), battery.*), 1 thevenin (series resistance R0, one RC branch R1 C1, tabulated OCV(SOC): battery.thevenin.*; uses battery.capacity, battery.soe_init as the initial SOC and battery.discharge_factor)">
       <Integer min="0" max="1" start="0"/>
     </ScalarVariable>
     <!-- 78 -->
