@@ -180,7 +180,7 @@ pub trait BatteryModel {
             let e1 = self.operating_point(&s1, p_demand);
             any_limited |= e1.limited;
             let k1 = self.derivative(&s1, &e1);
-            let x = rk4_step(&x0, hs, k1, |x| {
+            let x = rk4_step(&x0, hs, k1, &mut |x: &BatteryState| {
                 let s = self.stage(x);
                 self.derivative(&s, &self.operating_point(&s, p_demand))
             });

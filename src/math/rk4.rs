@@ -8,17 +8,33 @@
 
 use std::ops::{Add, Mul};
 
+/// The right-hand side `f` of an RK4 step, evaluated at the stages 2, 3 and 4. A closure is
+/// one; a caller whose stage evaluation must be inlined into the step (the plant's: its
+/// stages are one chain of dependent operations, BENCHMARKS.md) implements it with an
+/// `#[inline(always)]` method, which a closure cannot carry.
+pub trait Slope<V> {
+    /// `f(x)`.
+    fn slope(&mut self, x: &V) -> V;
+}
+
+impl<V, F: FnMut(&V) -> V> Slope<V> for F {
+    #[inline(always)]
+    fn slope(&mut self, x: &V) -> V {
+        self(x)
+    }
+}
+
 /// One RK4 step from `x0` of length `h`, given the first slope `k1 = f(x0)` (which callers
-/// compute beforehand, with the algebraic values they also need at `x0`); `slope` is called
+/// compute beforehand, with the algebraic values they also need at `x0`); `f` is evaluated
 /// for the stages 2, 3 and 4, in that order.
 #[inline(always)]
-pub fn rk4_step<V>(x0: &V, h: f64, k1: V, mut slope: impl FnMut(&V) -> V) -> V
+pub fn rk4_step<V>(x0: &V, h: f64, k1: V, f: &mut impl Slope<V>) -> V
 where
     V: Copy + Add<Output = V> + Mul<f64, Output = V>,
 {
-    let k2 = slope(&(*x0 + k1 * (0.5 * h)));
-    let k3 = slope(&(*x0 + k2 * (0.5 * h)));
-    let k4 = slope(&(*x0 + k3 * h));
+    let k2 = f.slope(&(*x0 + k1 * (0.5 * h)));
+    let k3 = f.slope(&(*x0 + k2 * (0.5 * h)));
+    let k4 = f.slope(&(*x0 + k3 * h));
     *x0 + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
 }
 
@@ -36,7 +52,7 @@ mod tests {
             let h = 1.0 / n as f64;
             let mut x = Vector2::new(1.0, 0.0);
             for _ in 0..n {
-                x = rk4_step(&x, h, f(&x), f);
+                x = rk4_step(&x, h, f(&x), &mut { f });
             }
             (x - Vector2::new(1f64.cos(), 1f64.sin())).norm()
         };

@@ -13,7 +13,7 @@ use super::rigid_body::{
 };
 use crate::battery::model::{BatteryModel, BatteryState, Electrical, BATTERY_STATES};
 use crate::battery::thrust_loss::ThrustLossModel;
-use crate::math::rk4::rk4_step;
+use crate::math::rk4::{rk4_step, Slope};
 use crate::math::{substep_count, ParamError, StepError};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -304,6 +304,24 @@ fn axis(x: &StateVec) -> Vector3<f64> {
     body_z_axis(&[x[IQ], x[IQ + 1], x[IQ + 2], x[IQ + 3]])
 }
 
+/// The RK4 stages 2-4 of an internal step: the slope at a stage, each stage's
+/// induced-velocity iteration started from the root of the one before (the first from
+/// stage 1's), `flow` the last root found.
+struct Stages<'a> {
+    plant: &'a Plant,
+    ctx: &'a Ctx,
+    flow: f64,
+}
+
+impl Slope<StateVec> for Stages<'_> {
+    #[inline(always)]
+    fn slope(&mut self, x: &StateVec) -> StateVec {
+        let (k, flow) = self.plant.slope(x, self.ctx, self.flow);
+        self.flow = flow;
+        k
+    }
+}
+
 /// The QuadPlant. Its whole state is this struct (serializable; a restored copy continues
 /// bit-identically).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -499,22 +517,21 @@ impl Plant {
         let rho = self.anchor.rho.at(-x[IP + 2]);
         let up = -b3;
         let v = Vector3::new(x[IV], x[IV + 1], x[IV + 2]);
-        let power_model = &ctx.power;
-        let treq = ctx.thrust_req;
-        // Each power evaluation starts from the root of the previous one (the voltage law's
-        // loop evaluates several), the first from `start`.
-        let flow = Cell::new(start);
-        let demand = |lam: f64| {
-            let breakdown = power_model.power_from(lam * treq, rho, &v, &up, flow.get());
-            flow.set(breakdown.flow);
-            breakdown.total
-        };
         match self.params.battery_source {
             BatterySource::Internal => {
                 let xb = x.fixed_rows::<BATTERY_STATES>(IB).into_owned();
-                each_model!(&self.battery, bat => self.internal_algebraic(bat, &xb, treq, &demand, &flow))
+                each_model!(&self.battery, bat => {
+                    self.internal_algebraic(bat, &xb, ctx, rho, &v, &up, start)
+                })
             }
             BatterySource::External => {
+                let treq = ctx.thrust_req;
+                let flow = Cell::new(start);
+                let demand = |lam: f64| {
+                    let breakdown = ctx.power.power_from(lam * treq, rho, &v, &up, flow.get());
+                    flow.set(breakdown.flow);
+                    breakdown.total
+                };
                 let u = ctx.ext_voltage;
                 let no_voltage = u.is_nan() || u <= 0.0;
                 let soe = ctx.ext_soe.clamp(0.0, 1.0);
@@ -544,18 +561,30 @@ impl Plant {
         }
     }
 
-    /// The internal-battery part of [`Plant::algebraic`] (module docs, steps 4-6) for the
-    /// model `bat` at its stage state `xb`, requested thrust `treq`; `demand(lambda)` is the
-    /// power for thrust `lambda treq`, whose last axial flow it keeps in `flow`.
+    /// The internal-battery part of [`Plant::algebraic`] (module docs, steps 3-6) for the
+    /// model `bat` at its stage state `xb`, density `rho`, velocity `v` and thrust axis
+    /// `up`, the induced-velocity iteration started from the axial flow `start`.
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn internal_algebraic<B: BatteryModel>(
         &self,
         bat: &B,
         xb: &BatteryState,
-        treq: f64,
-        demand: &impl Fn(f64) -> f64,
-        flow: &Cell<f64>,
+        ctx: &Ctx,
+        rho: f64,
+        v: &Vector3<f64>,
+        up: &Vector3<f64>,
+        start: f64,
     ) -> Algebraic {
+        let treq = ctx.thrust_req;
+        // Each power evaluation starts from the root of the previous one (the voltage law's
+        // loop evaluates several), the first from `start`.
+        let flow = Cell::new(start);
+        let demand = |lam: f64| {
+            let breakdown = ctx.power.power_from(lam * treq, rho, v, up, flow.get());
+            flow.set(breakdown.flow);
+            breakdown.total
+        };
         let stage = bat.stage(xb);
         let soe = bat.stage_soe(&stage);
         let electrical = |p: f64| bat.operating_point(&stage, p);
@@ -763,13 +792,13 @@ impl Plant {
         // the one before (the first from the last stage of the previous internal step):
         // the same root to rounding, found in fewer iterations.
         let k1 = self.derivative(&x0, &ctx, &a1, &b1);
-        let mut flow = a1.flow;
-        let x = rk4_step(&x0, hs, k1, |xs| {
-            let (k, f) = self.slope(xs, &ctx, flow);
-            flow = f;
-            k
-        });
-        self.flow = flow;
+        let mut stages = Stages {
+            plant: self,
+            ctx: &ctx,
+            flow: a1.flow,
+        };
+        let x = rk4_step(&x0, hs, k1, &mut stages);
+        self.flow = stages.flow;
 
         // Write back.
         if !ctx.held {
