@@ -7,7 +7,7 @@ use quad_core_codes::{check_description, CodeEntry};
 use quadfmu::control::ControllerKind;
 use quadfmu::mission::trajectory::TrajectoryKind;
 use quadfmu::mission::{MissionStatus, Mode, ReturnPolicy};
-use quadfmu::plant::params::{BatterySource, ThrustModelKind};
+use quadfmu::plant::params::{BatteryModelKind, BatterySource, ThrustModelKind};
 use std::path::Path;
 
 mod quad_core_codes {
@@ -65,6 +65,7 @@ fn the_plant_descriptions_follow_the_code_tables() {
     let md = description("QuadPlant");
     check(&md, BatterySource::VARIABLE, BatterySource::TABLE);
     check(&md, ThrustModelKind::VARIABLE, ThrustModelKind::TABLE);
+    check(&md, BatteryModelKind::VARIABLE, BatteryModelKind::TABLE);
 }
 
 #[test]

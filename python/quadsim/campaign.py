@@ -168,7 +168,7 @@ def summarize(table: Mapping, pad=(0.0, 0.0), pad_radius: float = 0.3) -> dict:
 
 #: The masters a campaign can fly its missions with: the runner (fmpy) with Gauss-Seidel
 #: (controller first) or Jacobi coupling, and libcosim on QuadMission.ssp (Jacobi; the same
-#: rows as ``runner-jacobi`` to rounding, at about a third of its CPU time).
+#: rows as ``runner-jacobi``, bit for bit, at about a third of its CPU time).
 MASTERS = ("runner", "runner-jacobi", "libcosim")
 
 #: The master a campaign uses unless told otherwise. The runner's Gauss-Seidel rows are the

@@ -4,8 +4,9 @@ libcosim steps the components of an SSP file with its fixed-step algorithm: ever
 steps on the others' outputs of the previous step (Jacobi), in the calling thread when the
 file's OSP annotation says ``numWorkerThreads="0"`` (both of the project's files do, with
 ``baseStepSize="0.002"``). It gives the same trajectories as the runner with
-``scheme="jacobi"`` (to rounding: libcosim counts time in integer nanoseconds), at about a
-third of the runner's CPU time per step, which makes it the faster master for campaigns.
+``scheme="jacobi"``, bit for bit (that scheme keeps libcosim's integer-nanosecond clock, so
+both pass the FMUs the same step sizes), at about a third of the runner's CPU time per
+step, which makes it the faster master for campaigns.
 
 Example::
 
@@ -103,7 +104,7 @@ def run_ssp(ssp: str | os.PathLike, t_end: float, h: float = SSP_STEP,
     n = int(round(t_end / h)) // every
     if n < 1:
         raise ValueError(f"t_end = {t_end} s is shorter than one sample ({every} x {h} s)")
-    times = np.arange(1, n + 1) * (every * step_ns) * 1e-9
+    times = np.arange(1, n + 1) * (every * step_ns) / 1e9
     data = {r: np.empty(n) for r in record}
     for k in range(n):
         if not ex.simulate_until(target_time=(k + 1) * every * step_ns):

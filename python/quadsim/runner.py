@@ -181,6 +181,9 @@ class CoSimulation:
             raise ValueError(f"scheme must be 'gauss-seidel' or 'jacobi', not {self.scheme!r}")
         self.units: dict[str, Unit] = {}
         self.time = self.start_time
+        # The Jacobi scheme keeps libcosim's clock: integer nanoseconds, converted to seconds
+        # at each communication point, so that both pass the FMUs the same h, bit for bit.
+        self._time_ns = round(self.start_time * 1e9)
         try:
             for name, path in self.fmus.items():
                 self.units[name] = self._instantiate(name, Path(path))
@@ -257,11 +260,19 @@ class CoSimulation:
     def step(self, h: float) -> None:
         """One communication step of every unit."""
         if self.scheme == "jacobi":
+            # As libcosim: h is the difference of the two communication points, each an
+            # integer number of nanoseconds in seconds (not h itself: 0.002 s steps give 16
+            # different h within the last bits over 150 s).
+            t0 = self._time_ns / 1e9
+            self._time_ns += round(h * 1e9)
+            t1 = self._time_ns / 1e9
             for l in self.links:
                 l.move()
             for n in self.order:
                 u = self.units[n]
-                self._check(u, "fmi2DoStep", u.slave.doStep, self.time, h)
+                self._check(u, "fmi2DoStep", u.slave.doStep, t0, t1 - t0)
+            self.time = t1
+            return
         else:
             for n in self.order:
                 u = self.units[n]

@@ -1,6 +1,6 @@
 """libcosim as the campaign master: the same rows as the runner with Jacobi coupling (the
-coupling libcosim's fixed-step algorithm uses), the same outcome as the default Gauss-Seidel
-runner, and clear errors."""
+coupling libcosim's fixed-step algorithm uses), bit for bit, the same outcome as the default
+Gauss-Seidel runner, and clear errors."""
 
 from __future__ import annotations
 
@@ -33,8 +33,8 @@ def test_libcosim_rows_equal_the_runner_jacobi_rows(task):
             assert a == b, f"{c}: libcosim {a!r}, runner-jacobi {b!r}"
         elif isinstance(b, float) and math.isnan(b):
             assert math.isnan(a), c
-        else:  # libcosim counts time in integer nanoseconds, the runner adds floats
-            assert a == pytest.approx(b, rel=1e-9, abs=1e-12), f"{c}: {a!r} against {b!r}"
+        else:  # the runner's Jacobi scheme keeps libcosim's clock: the same steps exactly
+            assert a == b, f"{c}: libcosim {a!r}, runner-jacobi {b!r}"
         if c in EXACT:  # Gauss-Seidel differs by a step's delay, not in the outcome
             assert gs[c] == b, f"{c}: runner (Gauss-Seidel) {gs[c]!r}, jacobi {b!r}"
 

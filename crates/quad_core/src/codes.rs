@@ -47,22 +47,26 @@ pub struct UnknownCode {
 
 impl fmt::Display for UnknownCode {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let valid: Vec<String> = self
-            .table
-            .iter()
-            .map(|e| format!("{} ({})", e.code, e.label))
-            .collect();
-        write!(
-            f,
-            "{} must be one of {}, got {}",
-            self.variable,
-            valid.join(", "),
-            self.code
-        )
+        crate::ParamError::from(self.clone()).fmt(f)
     }
 }
 
 impl std::error::Error for UnknownCode {}
+
+/// An unknown code is a bad parameter like any other.
+impl From<UnknownCode> for crate::ParamError {
+    fn from(e: UnknownCode) -> Self {
+        let valid: Vec<String> = e
+            .table
+            .iter()
+            .map(|x| format!("{} ({})", x.code, x.label))
+            .collect();
+        crate::ParamError::new(
+            e.variable,
+            format!("must be one of {}, got {}", valid.join(", "), e.code),
+        )
+    }
+}
 
 /// Declares an enumeration of integer codes: the enum (with the attributes given, e.g.
 /// derives), and `VARIABLE` (the public name), `TABLE` ([`CodeEntry`]s in declaration
@@ -213,6 +217,16 @@ mod tests {
         assert_eq!(
             e.to_string(),
             "shape must be one of 0 (circle), 1 (lawnmower), -1 (start), got 2"
+        );
+    }
+
+    #[test]
+    fn an_unknown_code_is_a_parameter_error() {
+        let e = crate::ParamError::from(Shape::from_code(5).unwrap_err());
+        assert_eq!(e.name, "shape");
+        assert_eq!(
+            e.message,
+            "must be one of 0 (circle), 1 (lawnmower), -1 (start), got 5"
         );
     }
 

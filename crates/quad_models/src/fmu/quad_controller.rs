@@ -11,7 +11,7 @@
 //! master hands over at t = 0) the controller commands motors off and logs it once.
 
 use super::quad_plant::resource_path;
-use super::{built, err};
+use super::{initialized, model_error};
 use fmi2_export::model::{Environment, Log, Model, ModelError, VariableAccess};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
 use quad_control::attitude::{desired_attitude, desired_rate_feedforward, AttitudeController};
@@ -210,7 +210,7 @@ impl QuadController {
         let v = &self.vars;
         let nominal = ModeGains::uniform(v.v_M, v.K_eps);
         let landing = ModeGains::uniform(v.landing_v_M, v.landing_K_eps);
-        let return_policy = ReturnPolicy::from_code(v.return_policy).map_err(err)?;
+        let return_policy = ReturnPolicy::from_code(v.return_policy).map_err(model_error)?;
         Ok(MissionParams {
             dt_m_max: v.dT_M_max,
             delta_m: v.delta_M,
@@ -250,7 +250,7 @@ impl QuadController {
 
     fn trajectory(&self) -> Result<Trajectory, ModelError> {
         let v = &self.vars;
-        match TrajectoryKind::from_code(v.trajectory).map_err(err)? {
+        match TrajectoryKind::from_code(v.trajectory).map_err(model_error)? {
             TrajectoryKind::Circle => Trajectory::circle(
                 v.circle_center_x,
                 v.circle_center_y,
@@ -277,7 +277,7 @@ impl QuadController {
             }
             TrajectoryKind::Hover => Trajectory::hover(v.pad_x, v.pad_y, v.z_traj),
         }
-        .map_err(err)
+        .map_err(model_error)
     }
 
     /// The endurance-test calibration: `calibration_file`, else the shipped resource;
@@ -291,7 +291,7 @@ impl QuadController {
                 &v.calibration_file,
                 self.resource_dir.as_deref(),
             )?;
-            Some(Calibration::from_json_file("calibration_file", &path).map_err(err)?)
+            Some(Calibration::from_json_file("calibration_file", &path).map_err(model_error)?)
         } else {
             match &self.resource_dir {
                 Some(d) if d.join(CALIBRATION_RESOURCE).is_file() => Some(
@@ -299,7 +299,7 @@ impl QuadController {
                         "resources/calibration.json",
                         d.join(CALIBRATION_RESOURCE),
                     )
-                    .map_err(err)?,
+                    .map_err(model_error)?,
                 ),
                 _ => {
                     if v.mission_enabled && v.return_policy == 0 {
@@ -335,7 +335,7 @@ impl QuadController {
 
     fn position_controller(&self) -> Result<PositionController, ModelError> {
         let v = &self.vars;
-        let kind = ControllerKind::from_code(v.controller).map_err(err)?;
+        let kind = ControllerKind::from_code(v.controller).map_err(model_error)?;
         let mut gains = PositionGains::from_axes(v.kp_xy, v.kp_z, v.kv_xy, v.kv_z, v.ki_xy, v.ki_z);
         gains.integral_limit = v.ki_limit;
         let adaptive = AdaptiveParams {
@@ -349,8 +349,8 @@ impl QuadController {
             ..AdaptiveParams::for_vehicle(v.mass, v.g)
         };
         let mut position =
-            PositionController::new(kind, v.mass, v.g, gains, adaptive).map_err(err)?;
-        position.set_thrust_max(v.thrust_max).map_err(err)?;
+            PositionController::new(kind, v.mass, v.g, gains, adaptive).map_err(model_error)?;
+        position.set_thrust_max(v.thrust_max).map_err(model_error)?;
         Ok(position)
     }
 
@@ -423,7 +423,8 @@ impl Model for QuadController {
         let params = self.mission_params()?;
         let trajectory = self.trajectory()?;
         let calibration = self.calibration(log)?;
-        let mission = MissionManager::new(params, trajectory, calibration.as_ref()).map_err(err)?;
+        let mission =
+            MissionManager::new(params, trajectory, calibration.as_ref()).map_err(model_error)?;
         let position = self.position_controller()?;
         self.check_return_decision(position.kind())?;
         if self.vars.mass * self.vars.g >= self.vars.thrust_max {
@@ -439,7 +440,7 @@ impl Model for QuadController {
             Vector3::new(v.att_k, v.att_k, v.att_k_yaw),
             v.omega_max,
         )
-        .map_err(err)?;
+        .map_err(model_error)?;
         let p = Vector3::new(v.pos_x, v.pos_y, v.pos_z);
         let r = mission.trajectory().sample(mission.automaton().t_gen()).p;
         let v = &mut self.vars;
@@ -480,11 +481,11 @@ impl Model for QuadController {
         };
         // The checks of the initialization (without reading files again).
         let params = self.mission_params()?;
-        params.validate().map_err(err)?;
+        params.validate().map_err(model_error)?;
         self.position_controller()?;
         let v = &self.vars;
         AttitudeController::with_gains(Vector3::new(v.att_k, v.att_k, v.att_k_yaw), v.omega_max)
-            .map_err(err)?;
+            .map_err(model_error)?;
         // The mission manager's copies agree with the variables: its parameters, its
         // trajectory (rebuilt unless it came from mission_file), and its calibration
         // passes the checks of a calibration file.
@@ -532,7 +533,7 @@ impl Model for QuadController {
         let vel = Vector3::new(v.vel_x, v.vel_y, v.vel_z);
         let (on_ground, yaw) = (v.on_ground, v.yaw_sp);
         let max_axis_error = v.adapt_max_axis_error;
-        let stack = built(&mut self.inner)?;
+        let stack = initialized(&mut self.inner)?;
         let mission_in = MissionInputs {
             p,
             v: vel,

@@ -5,11 +5,14 @@
 //! RK4 sub-steps, writes the outputs and logs the plant's events (saturation, brownout,
 //! touchdown, crash, recharge), each once when it begins.
 
-use super::{built, err};
+use super::{initialized, model_error};
 use fmi2_export::model::{Environment, Log, Model, ModelError, VariableAccess};
 use nalgebra::Vector3;
 use quad_physics::battery::rint::check_discharge_factor;
-use quad_physics::plant::params::{check_extra_loss, BatterySource, PlantParams, ThrustModelKind};
+use quad_physics::battery::thevenin::{TheveninParams, OCV_TABLE_NAME};
+use quad_physics::plant::params::{
+    check_extra_loss, BatteryModelKind, BatterySource, PlantParams, ThrustModelKind,
+};
 use quad_physics::plant::power::PowerParams;
 use quad_physics::plant::quad::{Plant, PlantEvent, PlantInputs};
 use serde::{Deserialize, Serialize};
@@ -101,6 +104,11 @@ pub struct PlantVars {
     pub thrust_u_full: f64,
     pub rotor_tip_speed: f64,
     pub thrust_extra_loss: f64,
+    pub battery_model: i32,
+    pub battery_thevenin_R0: f64,
+    pub battery_thevenin_R1: f64,
+    pub battery_thevenin_C1: f64,
+    pub battery_thevenin_ocv_table: String,
 }
 
 include!(concat!(env!("OUT_DIR"), "/QuadPlant_variables.rs"));
@@ -118,8 +126,14 @@ pub struct QuadPlant {
 
 /// Reads a thrust-loss table: CSV rows `soe,loss`, `#` comments and a header allowed.
 pub fn read_loss_table(path: &Path) -> Result<Vec<(f64, f64)>, ModelError> {
-    let text = quad_core::files::read_parameter_file("thrust.loss_table", path)
-        .map_err(|e| ModelError(e.to_string()))?;
+    read_table("thrust.loss_table", "soe,loss", path)
+}
+
+/// Reads the table of the String parameter `name`: CSV rows of two numbers (`columns`, for
+/// the messages), `#` comments and a header allowed.
+fn read_table(name: &str, columns: &str, path: &Path) -> Result<Vec<(f64, f64)>, ModelError> {
+    let text =
+        quad_core::files::read_parameter_file(name, path).map_err(|e| ModelError(e.to_string()))?;
     let mut rows = Vec::new();
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
@@ -136,7 +150,7 @@ pub fn read_loss_table(path: &Path) -> Result<Vec<(f64, f64)>, ModelError> {
             None if rows.is_empty() && n == 0 => {} // a header
             None => {
                 return Err(ModelError(format!(
-                    "thrust.loss_table: {} line {}: expected 'soe,loss', got '{line}'",
+                    "{name}: {} line {}: expected '{columns}', got '{line}'",
                     path.display(),
                     n + 1
                 )))
@@ -178,10 +192,18 @@ impl QuadPlant {
             )?;
             p.loss_table = read_loss_table(&path)?;
         }
+        if !v.battery_thevenin_ocv_table.is_empty() {
+            let path = resource_path(
+                OCV_TABLE_NAME,
+                &v.battery_thevenin_ocv_table,
+                self.resource_dir.as_deref(),
+            )?;
+            p.thevenin.ocv_table = read_table(OCV_TABLE_NAME, "soc,ocv", &path)?;
+        }
         Ok(p)
     }
 
-    /// [`QuadPlant::params`] with the built-in loss table (no file is read).
+    /// [`QuadPlant::params`] with the built-in loss and OCV tables (no file is read).
     fn params_without_table(&self) -> Result<PlantParams, ModelError> {
         let v = &self.vars;
         let count = |name: &str, x: i32| {
@@ -194,13 +216,20 @@ impl QuadPlant {
             thrust_max: v.thrust_max,
             rate_time_constant: v.rate_time_constant,
             step_max: v.step_max,
-            battery_source: BatterySource::from_code(v.battery_source).map_err(err)?,
-            thrust_model: ThrustModelKind::from_code(v.thrust_model).map_err(err)?,
+            battery_source: BatterySource::from_code(v.battery_source).map_err(model_error)?,
+            thrust_model: ThrustModelKind::from_code(v.thrust_model).map_err(model_error)?,
             thrust_k_u: v.thrust_K_U,
             thrust_u_full: v.thrust_u_full,
             loss_table: PlantParams::default().loss_table,
             extra_loss: v.thrust_extra_loss,
+            battery_model: BatteryModelKind::from_code(v.battery_model).map_err(model_error)?,
             battery: super::rint_params!(v),
+            thevenin: TheveninParams {
+                r0: v.battery_thevenin_R0,
+                r1: v.battery_thevenin_R1,
+                c1: v.battery_thevenin_C1,
+                ocv_table: TheveninParams::default().ocv_table,
+            },
             power: PowerParams {
                 rotor_count: count("rotor.count", v.rotor_count)?,
                 rotor_radius: v.rotor_radius,
@@ -287,16 +316,16 @@ impl Model for QuadPlant {
 
     fn initialize(&mut self, _start_time: f64, _log: &mut Log) -> Result<(), ModelError> {
         let params = self.params()?;
-        let mut plant = Plant::new(params).map_err(err)?;
-        plant.evaluate(&self.inputs()).map_err(err)?;
+        let mut plant = Plant::new(params).map_err(model_error)?;
+        plant.evaluate(&self.inputs()).map_err(model_error)?;
         self.plant = Some(plant);
         self.write_outputs();
         Ok(())
     }
 
     fn check_tunables(vars: &PlantVars) -> Result<(), ModelError> {
-        check_discharge_factor(vars.battery_discharge_factor).map_err(err)?;
-        check_extra_loss(vars.thrust_extra_loss).map_err(err)
+        check_discharge_factor(vars.battery_discharge_factor).map_err(model_error)?;
+        check_extra_loss(vars.thrust_extra_loss).map_err(model_error)
     }
 
     fn parameters_changed(&mut self, _log: &mut Log) -> Result<(), ModelError> {
@@ -304,14 +333,14 @@ impl Model for QuadPlant {
             self.vars.battery_discharge_factor,
             self.vars.thrust_extra_loss,
         );
-        let plant = built(&mut self.plant)?;
-        plant.set_discharge_factor(df).map_err(err)?;
-        plant.set_extra_loss(extra).map_err(err)
+        let plant = initialized(&mut self.plant)?;
+        plant.set_discharge_factor(df).map_err(model_error)?;
+        plant.set_extra_loss(extra).map_err(model_error)
     }
 
     fn do_step(&mut self, _t: f64, h: f64, log: &mut Log) -> Result<(), ModelError> {
         let inputs = self.inputs();
-        let plant = built(&mut self.plant)?;
+        let plant = initialized(&mut self.plant)?;
         self.events.clear();
         let r = plant.step(&inputs, h, &mut self.events);
         for e in &self.events {
@@ -325,7 +354,7 @@ impl Model for QuadPlant {
                 _ => log.event(msg),
             }
         }
-        r.map_err(err)?;
+        r.map_err(model_error)?;
         self.write_outputs();
         Ok(())
     }
@@ -341,16 +370,17 @@ impl Model for QuadPlant {
         // The checks of the initialization on what the variables say, then the plant's
         // own copy (its checks and the battery's, in validate_state).
         let mut params = self.params_without_table()?;
-        params.validate().map_err(err)?;
-        plant.validate_state().map_err(err)?;
+        params.validate().map_err(model_error)?;
+        plant.validate_state().map_err(model_error)?;
         // The copies agree with the variables, but for the loss table (read from a file
         // at initialization) and the tunables (a set waits for the next step; the copies
         // passed their checks above).
         let own = plant.params();
         params.loss_table = own.loss_table.clone();
+        params.thevenin.ocv_table = own.thevenin.ocv_table.clone();
         params.extra_loss = own.extra_loss;
         params.battery.discharge_factor = own.battery.discharge_factor;
-        if params != *own || plant.battery().params() != &own.battery {
+        if params != *own || !plant.battery().agrees_with(own) {
             return Err(ModelError::new(
                 "the plant's own parameters differ from what its variables say",
             ));

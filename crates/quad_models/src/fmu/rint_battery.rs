@@ -14,7 +14,7 @@
 //! stay comparable. A third-party battery FMU needs the same input to fly missions with
 //! recharges.
 
-use super::{built, err, rint_params};
+use super::{initialized, model_error, rint_params};
 use fmi2_export::model::{Environment, Log, Model, ModelError, VariableAccess};
 use quad_core::math::{check_finite, check_positive};
 use quad_physics::battery::rint::{check_discharge_factor, RintBattery as Rint, RintParams};
@@ -73,7 +73,7 @@ impl RintBattery {
     fn parameters(&self) -> Result<RintParams, ModelError> {
         check_positive("step_max", self.vars.step_max)?;
         let params = rint_params!(self.vars);
-        params.validate().map_err(err)?;
+        params.validate().map_err(model_error)?;
         Ok(params)
     }
 
@@ -116,7 +116,7 @@ impl Model for RintBattery {
 
     fn initialize(&mut self, _start_time: f64, _log: &mut Log) -> Result<(), ModelError> {
         let params = self.parameters()?;
-        self.battery = Some(Rint::new(params).map_err(err)?);
+        self.battery = Some(Rint::new(params).map_err(model_error)?);
         // A charger signal already high at the start is not a new charge.
         self.charge_seen = self.vars.charge_complete;
         check_finite("power", self.vars.power)?;
@@ -126,20 +126,20 @@ impl Model for RintBattery {
     }
 
     fn check_tunables(vars: &BatteryVars) -> Result<(), ModelError> {
-        check_discharge_factor(vars.battery_discharge_factor).map_err(err)
+        check_discharge_factor(vars.battery_discharge_factor).map_err(model_error)
     }
 
     fn parameters_changed(&mut self, _log: &mut Log) -> Result<(), ModelError> {
         let df = self.vars.battery_discharge_factor;
-        let b = built(&mut self.battery)?;
-        b.set_discharge_factor(df).map_err(err)
+        let b = initialized(&mut self.battery)?;
+        b.set_discharge_factor(df).map_err(model_error)
     }
 
     fn do_step(&mut self, t: f64, h: f64, log: &mut Log) -> Result<(), ModelError> {
         check_finite("power", self.vars.power)?;
         let p = self.vars.power;
         let step_max = self.vars.step_max;
-        let b = built(&mut self.battery)?;
+        let b = initialized(&mut self.battery)?;
         let charge = self.vars.charge_complete;
         if charge && !self.charge_seen {
             b.recharge();
@@ -149,7 +149,7 @@ impl Model for RintBattery {
             ));
         }
         self.charge_seen = charge;
-        let s = b.step(p, h, step_max).map_err(err)?;
+        let s = b.step(p, h, step_max).map_err(model_error)?;
         if s.any_limited && !self.limited {
             log.warning(format!(
                 "t = {t:.3} s: the demand of {p:.1} W exceeds what the battery can deliver \

@@ -2,6 +2,7 @@
 
 use super::power::PowerParams;
 use crate::battery::rint::RintParams;
+use crate::battery::thevenin::TheveninParams;
 use crate::battery::thrust_loss::DEFAULT_SOE_LOSS_TABLE;
 use quad_core::math::{check_finite, check_non_negative, check_positive, check_range, ParamError};
 use serde::{Deserialize, Serialize};
@@ -14,6 +15,18 @@ quad_core::code_table! {
         Internal = 0 => "internal",
         /// Inputs `ext_battery.voltage` / `ext_battery.soe` from a battery FMU.
         External = 1 => "external",
+    }
+}
+
+quad_core::code_table! {
+    /// The equivalent circuit of the plant's internal battery: the `battery.model` parameter.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+    pub enum BatteryModelKind ("battery.model") {
+        /// The paper's Rint battery, eqs. (2)-(8) (default).
+        Rint = 0 => "rint",
+        /// The Thevenin battery, R0 plus one RC branch, tabulated OCV(SOC)
+        /// ([`crate::battery::thevenin`]).
+        Thevenin = 1 => "thevenin",
     }
 }
 
@@ -63,8 +76,14 @@ pub struct PlantParams {
     /// `lambda = (1 - loss) (1 - extra_loss)`, for a damaged propeller or a test of a
     /// sudden effectiveness drop. Default 0.
     pub extra_loss: f64,
-    /// `battery.*`: the internal Rint battery.
+    /// `battery.model`. Default rint.
+    pub battery_model: BatteryModelKind,
+    /// `battery.*`: the internal Rint battery; with `battery.model = thevenin` only
+    /// `battery.capacity`, `battery.soe_init` (the initial SOC) and
+    /// `battery.discharge_factor` are used (all are checked either way).
     pub battery: RintParams,
+    /// `battery.thevenin.*`: the Thevenin circuit (`battery.model = thevenin`).
+    pub thevenin: TheveninParams,
     /// `rotor.*`, `power.*`: the power model.
     pub power: PowerParams,
     /// `pad.x`, m. Default 0.
@@ -97,7 +116,9 @@ impl Default for PlantParams {
             thrust_u_full: 0.0,
             loss_table: DEFAULT_SOE_LOSS_TABLE.to_vec(),
             extra_loss: 0.0,
+            battery_model: BatteryModelKind::Rint,
             battery: RintParams::default(),
+            thevenin: TheveninParams::default(),
             power: PowerParams::default(),
             pad_x: 0.0,
             pad_y: 0.0,
@@ -139,6 +160,22 @@ impl PlantParams {
         check_non_negative("thrust.K_U", self.thrust_k_u)?;
         check_non_negative("thrust.u_full", self.thrust_u_full)?;
         self.battery.validate()?;
+        if self.battery_model == BatteryModelKind::Thevenin {
+            self.thevenin.validate()?;
+            // RK4 is stable on dU_1/dt = -U_1 / (R1 C1) for hs / (R1 C1) < 2.78; a time
+            // constant of at least one internal step keeps hs / (R1 C1) <= 1.
+            let tau = self.thevenin.r1 * self.thevenin.c1;
+            if tau < self.step_max {
+                return Err(ParamError::new(
+                    "battery.thevenin.C1",
+                    format!(
+                        "gives the RC branch a time constant R1 C1 = {tau} s, below \
+                         step_max = {} s: the internal steps cannot resolve it",
+                        self.step_max
+                    ),
+                ));
+            }
+        }
         self.power.validate()?;
         check_finite("pad.x", self.pad_x)?;
         check_finite("pad.y", self.pad_y)?;

@@ -13,11 +13,16 @@
 //!
 //! The integrated state is one fixed-size vector (no allocation), layout below.
 
+use crate::battery::model::BATTERY_STATES;
 use nalgebra::{SVector, Vector3};
 
+/// Length of [`StateVec`]: the 13 rigid-body states and the battery's.
+pub const STATE_LEN: usize = IB + BATTERY_STATES;
+
 /// Integrated state: position (0..3), velocity (3..6), quaternion w, x, y, z (6..10),
-/// body rates (10..13), SOE (13), SOC (14).
-pub type StateVec = SVector<f64, 15>;
+/// body rates (10..13), the battery model's state (13..15, its meaning the model's:
+/// [`crate::battery::model::BatteryModel::state`]).
+pub type StateVec = SVector<f64, STATE_LEN>;
 /// Index of p_x in [`StateVec`].
 pub const IP: usize = 0;
 /// Index of v_x.
@@ -26,10 +31,8 @@ pub const IV: usize = 3;
 pub const IQ: usize = 6;
 /// Index of omega_x.
 pub const IW: usize = 10;
-/// Index of SOE.
-pub const ISOE: usize = 13;
-/// Index of SOC.
-pub const ISOC: usize = 14;
+/// Index of the first of the battery's [`BATTERY_STATES`] slots.
+pub const IB: usize = 13;
 
 /// Body z axis in NED, `R e3`, for a (not necessarily unit) quaternion (w, x, y, z).
 pub fn body_z_axis(q: &[f64; 4]) -> Vector3<f64> {
@@ -45,12 +48,12 @@ pub fn body_z_axis(q: &[f64; 4]) -> Vector3<f64> {
 /// `0.5 q (x) (0, omega)`.
 pub fn quat_derivative(q: &[f64; 4], w: &Vector3<f64>) -> [f64; 4] {
     let [qw, qx, qy, qz] = *q;
-    let (p, r_, s) = (w.x, w.y, w.z);
+    let (wx, wy, wz) = (w.x, w.y, w.z);
     [
-        -0.5 * (qx * p + qy * r_ + qz * s),
-        0.5 * (qw * p + qy * s - qz * r_),
-        0.5 * (qw * r_ + qz * p - qx * s),
-        0.5 * (qw * s + qx * r_ - qy * p),
+        -0.5 * (qx * wx + qy * wy + qz * wz),
+        0.5 * (qw * wx + qy * wz - qz * wy),
+        0.5 * (qw * wy + qz * wx - qx * wz),
+        0.5 * (qw * wz + qx * wy - qy * wx),
     ]
 }
 
@@ -167,9 +170,9 @@ mod tests {
         }
         assert!((yaw(&q) - 1.0).abs() < 1e-12, "{}", yaw(&q));
         let tilted = normalize(&[0.9, 0.3, 0.1, 0.2]);
-        let l = level_keep_yaw(&tilted);
-        assert!((yaw(&l) - yaw(&tilted)).abs() < 1e-12);
-        assert!((body_z_axis(&l) - Vector3::new(0.0, 0.0, 1.0)).norm() < 1e-15);
+        let level = level_keep_yaw(&tilted);
+        assert!((yaw(&level) - yaw(&tilted)).abs() < 1e-12);
+        assert!((body_z_axis(&level) - Vector3::new(0.0, 0.0, 1.0)).norm() < 1e-15);
         assert_eq!(normalize(&[0.0; 4]), [1.0, 0.0, 0.0, 0.0]);
         assert_eq!(normalize(&[-2.0, 0.0, 0.0, 0.0]), [1.0, 0.0, 0.0, 0.0]);
     }
