@@ -67,6 +67,8 @@
 //! freezes in the same way: the missing thrust can no longer be compensated, and learning it
 //! would wind the estimate up past what the vehicle can deliver. The output flags it
 //! (`saturated`), so the mission manager can see that the vehicle has run out of thrust.
+//! So does a force limited to the tilt bound ([`tilt`]): the vehicle then does not follow
+//! the model's input.
 //!
 //! # Invalid inputs
 //!
@@ -671,8 +673,12 @@ impl PositionController {
         } else {
             u_pd
         };
-        // Eq. (11) and the exact fixed point of Phi (see the parent module docs).
-        let f0 = (sp_a - self.g * e3) * m + u_bl;
+        // Eq. (11) and the exact fixed point of Phi (see the parent module docs), within
+        // the tilt from which full thrust still holds the altitude ([`tilt`]).
+        let (f0, tilt_limited) = tilt::limit(
+            (sp_a - self.g * e3) * m + u_bl,
+            tilt::cos_max_tilt(m, self.g, self.thrust_max),
+        );
         let n0 = f0.norm();
         let dir = if n0 > 1e-9 * m * self.g { f0 / n0 } else { -e3 };
         let theta = self.theta_hat();
@@ -686,7 +692,7 @@ impl PositionController {
         let x = stack(p, v);
         let step_ok = h.is_finite() && h > 0.0;
         let mut model_error = Vector6::zeros();
-        if !adapt || saturated {
+        if !adapt || saturated || tilt_limited {
             self.realign = true;
         } else if step_ok {
             if self.realign && self.kind.is_adaptive() {
@@ -805,6 +811,8 @@ fn loss_fraction(theta: f64, thrust: f64) -> f64 {
 fn stack(p: &Vector3<f64>, v: &Vector3<f64>) -> Vector6<f64> {
     Vector6::new(p.x, p.y, p.z, v.x, v.y, v.z)
 }
+
+pub mod tilt;
 
 #[cfg(test)]
 mod tests;

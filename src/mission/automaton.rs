@@ -108,6 +108,7 @@ use serde::{Deserialize, Serialize};
 
 use super::params::{MissionParams, ModeGains, ReturnPolicy};
 use super::reserve::{descent_time, ThrustReserve};
+use super::threshold::ThrustLossCurve;
 use super::trajectory::RefPoint;
 
 type V3 = Vector3<f64>;
@@ -440,6 +441,13 @@ impl Automaton {
             initialized: false,
             switch_count: 0,
         }
+    }
+
+    /// Let the thrust-reserve check also predict along the calibrated loss curve dT_fun
+    /// ([`super::reserve`]).
+    pub fn with_loss_curve(mut self, curve: ThrustLossCurve) -> Self {
+        self.reserve = self.reserve.with_curve(curve);
+        self
     }
 
     /// Current mode.

@@ -57,7 +57,10 @@ impl MissionManager {
         params.validate()?;
         let threshold = calibration
             .map(|c| ReturnThreshold::new(c, params.t_land, params.k_safety, params.dt_m_max));
-        let automaton = Automaton::new(params.clone(), trajectory.duration());
+        let mut automaton = Automaton::new(params.clone(), trajectory.duration());
+        if let Some(c) = calibration {
+            automaton = automaton.with_loss_curve(c.curve.clone());
+        }
         Ok(MissionManager {
             params,
             trajectory,

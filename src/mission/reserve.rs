@@ -5,27 +5,45 @@
 //! times faster than calibrated, the loss can run from dT_crit to the point where full
 //! thrust no longer carries the vehicle faster than the vehicle can land: it then falls
 //! the last metre and crashes. This module predicts that case so the automaton can land in
-//! place while there is still time:
+//! place while there is still time.
+//!
+//! **Requirement.** A landing in place started now must be on the ground before the motors
+//! at their limit deliver less than the weight: `T_down <= K T_exh`, with `T_down` the
+//! descent time, `T_exh` the predicted time until the loss reaches `L_max`, and `K` the
+//! safety factor of eq. (44). The automaton lands in place as soon as `K T_exh < T_down`.
 //!
 //! - **Loss limit** `L_max = 1 - m g / thrust_max`: above it the motors at their limit
 //!   deliver less than the weight, so no controlled descent (and no braking at touchdown)
 //!   is possible.
-//! - **Rate** of the estimate, `r = d theta / dt`, from a first-order filtered difference
-//!   with the time constant [`RATE_TAU`].
-//! - **Time to exhaustion** `(L_max - theta) / r` (a linear extrapolation; infinite while
-//!   the estimate does not rise).
 //! - **Time to touch down** from the altitude `h` with the landing mode's setpoint law
 //!   (40) on the vertical axis, `dh/dt = -v_M tanh(K h / v_M)`, whose solution reaches
 //!   `h_a` after `T_down = ln(sinh(K h / v_M) / sinh(K h_a / v_M)) / K` ([`descent_time`]).
+//! - **Time to exhaustion along the calibrated curve** (with a calibration). The endurance
+//!   test's curve `dT_fun` (eq. 44) gives the loss as a function of the hover time since a
+//!   full battery; its inverse `tau(theta)` is the hover time the battery has used. A
+//!   battery draining `phi` times faster than calibrated moves along the same curve at
+//!   `d tau / dt = phi`: constant where the loss itself accelerates into the collapse of the
+//!   knee, so a slow, noise-proof measurement of `phi` over the window [`PHI_WINDOW`]
+//!   predicts the collapse before it starts:
+//!   `T_exh = (tau(L_max) - tau(theta)) / phi - ESTIMATE_LAG`.
+//! - **Time to exhaustion at the current rate** (always): `(L_max - theta) / r - ESTIMATE_LAG`
+//!   with `r = d theta / dt` from a first-order filtered difference with the time constant
+//!   [`RATE_TAU`], the linear extrapolation for a vehicle without calibration. With a
+//!   calibration the smaller of the two predictions is used.
 //!
-//! The vehicle must land in place once `T_down / K_safety` (the safety factor of eq. (44))
-//! exceeds the time to exhaustion. At the nominal discharge the rate is about 2e-4 1/s in
-//! the flat part of the loss curve and a few 1e-3 1/s in its final collapse, so the time to
-//! exhaustion stays in the hundreds of seconds and the rule never pre-empts the paper's
-//! thresholds; at eight times the nominal speed the collapse runs at about 0.08 1/s and the
-//! rule lands the vehicle seconds before the thrust would run out.
+//! At the nominal discharge `phi` is about 1 and `tau(L_max) - tau(theta)` is still 51 s at
+//! dT_M_max = 0.20 (the shipped calibration), so the prediction is not short before the
+//! paper's thresholds; at ten times the nominal speed the collapse from dT_M to `L_max` takes
+//! about 9 s, and the prediction lands the vehicle in place right after the return starts.
+//! The linear extrapolation alone sees the collapse only once it is under way (at a loss of
+//! about 0.26 at eight to ten times the nominal speed, 2 s before `L_max`): too late to land
+//! from 1.5 m.
+
+use std::collections::VecDeque;
 
 use serde::{Deserialize, Serialize};
+
+use super::threshold::ThrustLossCurve;
 
 /// Time constant of the filter on the estimate's rate, s: the estimate itself follows the
 /// true loss with a dominant time constant of about 1 s (the estimation loop), so a filter
@@ -39,6 +57,43 @@ pub const RATE_TAU: f64 = 1.0;
 /// slowest adaptive law settles to 5% in about 2 s with the default gains, and the rate
 /// filter forgets a transient in a few `RATE_TAU`: 5 s covers both.
 pub const SETTLE_TIME: f64 = 5.0;
+
+/// How much the estimate trails the true loss, s: the dominant time constant of the
+/// estimation loop ([`RATE_TAU`]). The thrust runs out this much before the estimate says.
+pub const ESTIMATE_LAG: f64 = RATE_TAU;
+
+/// Window over which the discharge speed `phi` along the calibrated curve is measured, s:
+/// the slope of a least-squares line through the samples `tau(theta)` of the window (the
+/// line's value now is also the `tau` the prediction starts from).
+///
+/// Requirement: a manoeuvre's excursion of the estimate must neither make the prediction
+/// short at the nominal discharge nor delay it by more than a second at ten times the
+/// nominal discharge. The largest excursions measured on the missions are dips of 0.005 (the
+/// return starts) to 0.010 (the descent starts) for about 1 s; in the flat part of the curve
+/// (slope 1.9e-4 1/s) a dip of 0.010 is 53 s of `tau`. Two samples of a line fitted to
+/// `n = W / PHI_SAMPLE + 1` samples over `W` have at most the leverage
+/// `2 (1/n + 3/n)` on its end value and `2 (W/2) / (n W^2 / 12)` on its slope, so a dip at
+/// the end moves the end value by `424 / n` s and the slope by `636 / (n W)`: with W = 30 s
+/// (n = 61) by 7 s and 0.35. At ten times the nominal speed 7 s of `tau` are 0.7 s of
+/// prediction; at the nominal speed the prediction at dT_M_max = 0.20 (51 s of hover left
+/// to `L_max`) stays at 51 / 1.35 - 1 = 37 s, far above the descent budget `T_down / K` =
+/// 7.9 s. The window is full 35 s after lift-off, before the collapse of the shortest
+/// cycle of interest (55 s airborne at ten times the nominal discharge).
+pub const PHI_WINDOW: f64 = 30.0;
+
+/// Interval of the `tau` samples kept over [`PHI_WINDOW`], s.
+pub const PHI_SAMPLE: f64 = 0.5;
+
+/// The line `tau = tau + phi (t - t)` fitted to the samples of the window.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+struct Fit {
+    /// Airborne time of the newest sample, s.
+    t: f64,
+    /// The line's `tau` there, s.
+    tau: f64,
+    /// Its slope, the discharge speed.
+    phi: f64,
+}
 
 /// Time for the setpoint law (40) with gain `k` (1/s) and speed limit `v_m` (m/s) to bring
 /// the altitude from `h` down to `h_a` (s); 0 at or below `h_a`.
@@ -59,6 +114,12 @@ pub struct ThrustReserve {
     rate: f64,
     /// Time airborne since the last touchdown, s.
     airborne: f64,
+    /// The calibrated loss curve dT_fun (eq. 44), for the prediction along it.
+    curve: Option<ThrustLossCurve>,
+    /// `(airborne time, tau(theta))` every [`PHI_SAMPLE`] s over the last [`PHI_WINDOW`] s.
+    history: VecDeque<(f64, f64)>,
+    /// The line through `history` once it spans the window.
+    fit: Option<Fit>,
 }
 
 impl ThrustReserve {
@@ -70,7 +131,16 @@ impl ThrustReserve {
             last: None,
             rate: 0.0,
             airborne: 0.0,
+            curve: None,
+            history: VecDeque::new(),
+            fit: None,
         }
+    }
+
+    /// Predict also along the calibrated loss curve (see the module documentation).
+    pub fn with_curve(mut self, curve: ThrustLossCurve) -> Self {
+        self.curve = Some(curve);
+        self
     }
 
     /// Feeds the estimate of this step (`h` s after the previous one) and whether the
@@ -85,6 +155,27 @@ impl ThrustReserve {
             self.rate += h / (RATE_TAU + h) * (raw - self.rate);
         }
         self.last = Some(theta);
+        if self.airborne < SETTLE_TIME {
+            self.history.clear();
+            self.fit = None;
+        } else if let Some(curve) = &self.curve {
+            let due = self
+                .history
+                .back()
+                .is_none_or(|(t, _)| self.airborne - t >= PHI_SAMPLE - 1e-9);
+            if due {
+                self.history
+                    .push_back((self.airborne, hover_time(curve, theta)));
+                while self
+                    .history
+                    .front()
+                    .is_some_and(|(t, _)| self.airborne - t > PHI_WINDOW + 1e-9)
+                {
+                    self.history.pop_front();
+                }
+                self.fit = fit_line(&self.history);
+            }
+        }
     }
 
     /// Forget the history (a fresh battery: the estimate jumps back to its initial value).
@@ -92,6 +183,8 @@ impl ThrustReserve {
         self.last = None;
         self.rate = 0.0;
         self.airborne = 0.0;
+        self.history.clear();
+        self.fit = None;
     }
 
     /// The filtered rate of the estimate, 1/s.
@@ -99,16 +192,67 @@ impl ThrustReserve {
         self.rate
     }
 
-    /// Seconds until the estimate reaches `L_max` at the current rate; infinite while it
-    /// does not rise, without a limit, or before [`SETTLE_TIME`] airborne.
+    /// The discharge speed along the calibrated curve, `d tau / dt` over the last
+    /// [`PHI_WINDOW`] s (about 1 at the calibrated discharge); `None` without a curve or
+    /// before the window is full.
+    pub fn discharge_speed(&self) -> Option<f64> {
+        self.fit.map(|f| f.phi)
+    }
+
+    /// Seconds until the true loss reaches `L_max` (see the module documentation): the
+    /// smaller of the prediction at the current rate and the one along the calibrated curve;
+    /// infinite while the estimate does not rise, without a limit, or before [`SETTLE_TIME`]
+    /// airborne.
     pub fn time_to_exhaustion(&self, theta: f64) -> f64 {
-        match self.loss_limit {
-            Some(l) if self.rate > 0.0 && self.airborne >= SETTLE_TIME => {
-                ((l - theta) / self.rate).max(0.0)
+        let l = match self.loss_limit {
+            Some(l) if self.airborne >= SETTLE_TIME => l,
+            _ => return f64::INFINITY,
+        };
+        let linear = if self.rate > 0.0 {
+            ((l - theta) / self.rate - ESTIMATE_LAG).max(0.0)
+        } else {
+            f64::INFINITY
+        };
+        let along_curve = match (self.curve.as_ref(), self.fit) {
+            (Some(curve), Some(f)) if f.phi > 0.0 => {
+                let tau_now = f.tau + f.phi * (self.airborne - f.t);
+                let left = hover_time(curve, l) - tau_now;
+                (left / f.phi - ESTIMATE_LAG).max(0.0)
             }
             _ => f64::INFINITY,
-        }
+        };
+        linear.min(along_curve)
     }
+}
+
+/// The least-squares line through `samples` once they span [`PHI_WINDOW`] (to half a
+/// sample interval).
+fn fit_line(samples: &VecDeque<(f64, f64)>) -> Option<Fit> {
+    let (&(t0, _), &(t1, _)) = (samples.front()?, samples.back()?);
+    if t1 - t0 < PHI_WINDOW - 0.5 * PHI_SAMPLE {
+        return None;
+    }
+    let n = samples.len() as f64;
+    let (st, sy) = samples
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &(t, y)| (a + t, b + y));
+    let (tm, ym) = (st / n, sy / n);
+    let (sxx, sxy) = samples.iter().fold((0.0, 0.0), |(a, b), &(t, y)| {
+        (a + (t - tm).powi(2), b + (t - tm) * (y - ym))
+    });
+    let phi = sxy / sxx;
+    Some(Fit {
+        t: t1,
+        tau: ym + phi * (t1 - tm),
+        phi,
+    })
+}
+
+/// `tau(loss)`: the hover time at which the calibrated curve reaches `loss`; the end of the
+/// curve for a loss beyond it (the calibration knows nothing later: the battery is
+/// treated as spent there).
+fn hover_time(curve: &ThrustLossCurve, loss: f64) -> f64 {
+    curve.time_at(loss).unwrap_or(curve.knots[3])
 }
 
 #[cfg(test)]
@@ -147,7 +291,8 @@ mod tests {
         // The filter's step response: the error after 10 time constants is e^-10 of 0.05.
         assert!((r.rate() - 0.05).abs() < 0.05 * 1e-4, "{}", r.rate());
         let t = r.time_to_exhaustion(0.3);
-        assert!((t - 4.0).abs() < 4.0 * 1e-4, "{t}");
+        // (0.5 - 0.3) / 0.05 = 4 s for the estimate, ESTIMATE_LAG less for the loss.
+        assert!((t - (4.0 - ESTIMATE_LAG)).abs() < 4.0 * 1e-4, "{t}");
         // A falling or flat estimate never runs out.
         for _ in 0..5000 {
             r.update(0.3, false, h);
