@@ -365,11 +365,28 @@ fn much_faster_discharge_takes_the_emergency_path() {
                 s.to()
             );
         }
-        // ... never is the battery depleted in flight, ...
+        // ... never is the battery depleted in flight, never does the vehicle crash (every
+        // touchdown slower than the plant's max_touchdown_speed), ...
         assert!(
             o.depleted_steps == 0 && o.min_soe_airborne > 0.0,
             "factor {}",
             o.factor
+        );
+        assert!(
+            !o.crashed && o.run.plant_alarms.is_empty(),
+            "factor {}: {:?}",
+            o.factor,
+            o.run.plant_alarms
+        );
+        assert!(
+            !o.run.touchdown_speeds.is_empty()
+                && o.run
+                    .touchdown_speeds
+                    .iter()
+                    .all(|&v| v < MAX_TOUCHDOWN_SPEED),
+            "factor {}: touchdown at {:?} m/s",
+            o.factor,
+            o.run.touchdown_speeds
         );
         // ... j is raised only when the estimate the automaton saw reached dT_crit or the
         // controller found the thrust reserve short (a landing in place it logs with its
@@ -724,5 +741,90 @@ fn the_farther_the_interruption_the_lower_the_loss_at_the_return() {
             w[1].1 < w[0].1,
             "farther, lower loss at the return: {returns:?}"
         );
+    }
+}
+
+/// The circle of real size: radius 20 m centred 40 m from the pad (20 m to 60 m away).
+fn far_circle() -> Setup {
+    Setup::mission(0)
+        .controller("circle.center.x", 40.0)
+        .controller("circle.center.y", 0.0)
+        .controller("circle.radius", 20.0)
+}
+
+/// The paper's robustness claim pushed to ten times the nominal discharge on both surveys of
+/// real size: never a crash, never a depleted battery in flight, and where the vehicle
+/// cannot get home it lands where it is (q = 3 with j = 1), softly. The thrust-reserve check
+/// (`src/mission/reserve.rs`) predicts the collapse of the loss along the calibrated curve;
+/// the tilt bound of the position controller keeps a landing in place that starts in a
+/// manoeuvre upright.
+#[test]
+fn up_to_ten_times_the_nominal_discharge_far_from_the_pad_no_crash_no_depletion() {
+    println!(
+        "\n| survey | factor | landing: distance to pad (m) | j | true loss | SOE | touchdown \
+         speed (m/s) | min SOE in flight | status |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for (name, setup) in [("lawnmower", far_survey()), ("circle", far_circle())] {
+        for factor in [3.0, 5.0, 7.0, 9.0, 10.0] {
+            let run = fly(&setup
+                .clone()
+                .plant("battery.discharge_factor", factor)
+                .stop(Stop::Landings { n: 1, settle: 5.0 })
+                .t_max(1500.0));
+            let l = *run
+                .landings()
+                .first()
+                .unwrap_or_else(|| panic!("{name} {factor}: no landing; {}", run.why));
+            let a = l.after;
+            println!(
+                "| {name} | {factor:.1} | {:.2} | {} | {:.3} | {:.3} | {:?} | {:.3} | {} |",
+                a.pad_distance(),
+                a.emergency as i32,
+                a.loss,
+                a.soe,
+                run.touchdown_speeds
+                    .iter()
+                    .map(|v| r(*v, 3))
+                    .collect::<Vec<_>>(),
+                run.min_soe_airborne,
+                run.last.status
+            );
+            assert!(
+                !run.last.crashed && run.plant_alarms.is_empty(),
+                "{name} {factor}: {:?}",
+                run.plant_alarms
+            );
+            assert!(
+                run.touchdown_speeds
+                    .iter()
+                    .all(|&v| v < MAX_TOUCHDOWN_SPEED),
+                "{name} {factor}: touchdown at {:?} m/s",
+                run.touchdown_speeds
+            );
+            assert!(
+                run.depleted_airborne_steps == 0 && run.min_soe_airborne > 0.0,
+                "{name} {factor}: SOE {} in flight",
+                run.min_soe_airborne
+            );
+            assert!(
+                l.from() == 3,
+                "{name} {factor}: landed from q = {}",
+                l.from()
+            );
+            if a.pad_distance() > R_T_PAD {
+                // Off the pad: an emergency landing straight down from where j was raised,
+                // and the mission ends there.
+                let j = run
+                    .switches
+                    .iter()
+                    .find(|s| s.after.emergency && !s.before.emergency)
+                    .expect("j raised before a landing off the pad");
+                assert!(a.emergency, "{name} {factor}: off the pad without j");
+                let drift = (a.p[0] - j.after.p[0]).hypot(a.p[1] - j.after.p[1]);
+                assert!(drift < 0.3, "{name} {factor}: drifted {drift} m");
+                assert_eq!(run.last.status, 2, "{name} {factor}");
+            }
+        }
     }
 }

@@ -82,13 +82,15 @@ INTEGER_COLUMNS = {"task", "returns", "charges", "landings", "landings_on_pad",
                    "return_policy"}
 
 #: What a campaign writes into its folder.
-OUTPUTS = ("results.csv", "results.parquet", "summary.png")
+OUTPUTS = ("results.csv", "results.parquet", "summary.png", "policies.md")
 
 #: Columns of the outcome, in table order (the parameters come first).
 OUTCOME_COLUMNS = [
     "t_end", "returns", "t_first_return", "charges", "landings", "landings_on_pad", "landings_off_pad",
     "landing_thrust_loss_mean", "landing_thrust_loss_max", "return_thrust_loss_est_mean",
-    "est_error_tracking_mean", "est_error_tracking_p95", "min_soe", "t_gen_final",
+    "landing_soe_min", "landing_soe_max", "flight_time_first", "flight_time_mean",
+    "est_error_tracking_mean", "est_error_tracking_p95", "min_soe", "min_soe_airborne",
+    "t_gen_final",
     "crashed", "emergency", "mission_status", "success", "wall_s", "error",
 ]
 
@@ -125,8 +127,13 @@ def summarize(table: Mapping, pad=(0.0, 0.0), pad_radius: float = 0.3) -> dict:
       (``plant.thrust_loss``) at the last sample before the disarm;
     - returns: increments of ``return_count``, with the estimate at each and the time of
       the first;
+    - landing SOE: ``plant.battery.soe`` at the first sample after each disarm (smallest and largest);
+    - flight time of a cycle: from its take-off (the start, or the mode change 4 -> -1
+      after a recharge) to its landing (the disarm), s;
     - estimate error: ``|thrust_loss_est - thrust_loss|`` over the samples in tracking
       (mode 1);
+    - ``min_soe_airborne``: the smallest SOE while not on the ground (``min_soe`` includes
+      the ground after a landing off the pad, where the avionics go on draining the pack);
     - success: no crash, no emergency, every landing on the pad.
     """
     mode = np.asarray(table["controller.mode"], dtype=float)
@@ -141,6 +148,12 @@ def summarize(table: Mapping, pad=(0.0, 0.0), pad_radius: float = 0.3) -> dict:
     ret = np.flatnonzero(np.diff(rc) > 0) + 1
     track = mode == 1
     err = np.abs(est - loss)[track]
+    soe = np.asarray(table["plant.battery.soe"], dtype=float)
+    t = np.asarray(table["time"], dtype=float)
+    land_soe = soe[disarm + 1]
+    takeoffs = np.concatenate([[t[0]], t[np.flatnonzero((mode[:-1] == 4) & (mode[1:] == -1)) + 1]])
+    flight = np.array([t[i + 1] - takeoffs[takeoffs <= t[i + 1]].max() for i in disarm])
+    airborne = np.asarray(table["plant.on_ground"]) == 0
     crashed = bool(np.any(np.asarray(table["plant.crashed"]) != 0))
     emergency = bool(np.any(np.asarray(table["controller.emergency"]) != 0))
     status = int(table["controller.mission_status"][-1])
@@ -155,9 +168,14 @@ def summarize(table: Mapping, pad=(0.0, 0.0), pad_radius: float = 0.3) -> dict:
         "landing_thrust_loss_mean": float(land_loss.mean()) if len(land_loss) else math.nan,
         "landing_thrust_loss_max": float(land_loss.max()) if len(land_loss) else math.nan,
         "return_thrust_loss_est_mean": float(est[ret].mean()) if len(ret) else math.nan,
+        "landing_soe_max": float(land_soe.max()) if len(land_soe) else math.nan,
+        "landing_soe_min": float(land_soe.min()) if len(land_soe) else math.nan,
+        "flight_time_first": float(flight[0]) if len(flight) else math.nan,
+        "flight_time_mean": float(flight.mean()) if len(flight) else math.nan,
         "est_error_tracking_mean": float(err.mean()) if len(err) else math.nan,
         "est_error_tracking_p95": float(np.percentile(err, 95)) if len(err) else math.nan,
-        "min_soe": float(np.min(table["plant.battery.soe"])),
+        "min_soe": float(np.min(soe)),
+        "min_soe_airborne": float(np.min(soe[airborne])) if airborne.any() else math.nan,
         "t_gen_final": float(table["controller.t_gen"][-1]),
         "crashed": crashed,
         "emergency": emergency,
@@ -360,12 +378,53 @@ def run_campaign(tasks: Iterable[Mapping], *, t_end: float = 700.0, h: float = 0
 
 
 def write_results(df, out) -> list[Path]:
-    """``results.csv``, ``results.parquet`` and the summary plots in ``out``."""
+    """``results.csv``, ``results.parquet``, the summary plots and the table by return
+    policy and discharge factor (``policies.md``, :func:`policy_table`) in ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     csv_frame(df).to_csv(out / "results.csv", index=False, float_format="%.9g")
     df.to_parquet(out / "results.parquet", index=False)
-    return [out / "results.csv", out / "results.parquet"] + plot_summary(df, out)
+    table = out / "policies.md"
+    table.write_text(policy_table(df))
+    return [out / "results.csv", out / "results.parquet"] + plot_summary(df, out) + [table]
+
+
+def _span(values, digits: int) -> str:
+    """``lo-hi`` (or one value) of the finite values, ``-`` without any."""
+    v = [float(x) for x in values if x is not None and np.isfinite(float(x))]
+    if not v:
+        return "-"
+    lo, hi = f"{min(v):.{digits}f}", f"{max(v):.{digits}f}"
+    return lo if lo == hi else f"{lo}-{hi}"
+
+
+def policy_table(df) -> str:
+    """The missions by return policy and discharge factor, as a Markdown table: the
+    landings on the pad of all landings, the SOE at the landings, the flight time of the
+    first cycle and the mean over each mission's cycles, the time of the first return, the
+    smallest SOE in flight, the missions that ended with an emergency landing off the pad
+    (``mission_status`` 2) and the crashes. Ranges are over the missions of a row (the
+    seeds); a mission that failed to run counts in ``missions`` only."""
+    d = df.copy()
+    if "discharge_factor" not in d:
+        d["discharge_factor"] = 1.0
+    if "return_policy" not in d:
+        d["return_policy"] = DEFAULTS["return_policy"]
+    names = {0: "thrust loss", 1: "voltage"}
+    lines = ["| policy | factor | missions | on the pad / landings | SOE at landing | "
+             "flight time, first cycle (s) | flight time per cycle, mean (s) | "
+             "first return (s) | smallest SOE in flight | ended off the pad | crashes |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for (pol, f), g in d.groupby(["return_policy", "discharge_factor"]):
+        ran = g[g["error"].astype(str) == ""] if "error" in g else g
+        lines.append(
+            f"| {names.get(int(pol), pol)} | {f:g} | {len(g)} | "
+            f"{int(ran['landings_on_pad'].sum())} / {int(ran['landings'].sum())} | "
+            f"{_span(ran['landing_soe_min'].tolist() + ran['landing_soe_max'].tolist(), 3)} | "
+            f"{_span(ran['flight_time_first'], 1)} | {_span(ran['flight_time_mean'], 1)} | "
+            f"{_span(ran['t_first_return'], 0)} | {_span(ran['min_soe_airborne'], 3)} | "
+            f"{int((ran['mission_status'] == 2).sum())} | {int(ran['crashed'].astype(bool).sum())} |")
+    return "\n".join(lines) + "\n"
 
 
 def csv_frame(df):

@@ -67,6 +67,8 @@ pub const R_T_PAD: f64 = 0.25;
 pub const DT_CRIT: f64 = 0.35;
 pub const DELTA_CRIT: f64 = 0.03;
 pub const PAD_RADIUS: f64 = 0.3;
+/// The plant's `max_touchdown_speed` (default): a faster touchdown is a crash, m/s.
+pub const MAX_TOUCHDOWN_SPEED: f64 = 1.5;
 
 /// The native endurance-test calibration of the default plant, written once per test
 /// process (the same fit `fmu_build` ships in QuadController.fmu).
@@ -95,6 +97,8 @@ pub struct Snap {
     pub emergency: bool,
     pub t_gen: f64,
     pub p: [f64; 3],
+    /// Measured velocity, NED, m/s.
+    pub v: [f64; 3],
     pub r: [f64; 3],
     pub loss: f64,
     pub est: f64,
@@ -119,6 +123,7 @@ impl Snap {
             emergency: c.emergency,
             t_gen: c.t_gen,
             p: [p.pos_x, p.pos_y, p.pos_z],
+            v: [p.vel_x, p.vel_y, p.vel_z],
             r: [c.ref_pos_x, c.ref_pos_y, c.ref_pos_z],
             loss: p.thrust_loss,
             est: c.thrust_loss_est,
@@ -253,6 +258,9 @@ pub struct Run {
     pub max_tracking_error: f64,
     /// Plant log messages about depletion, brownout or crash.
     pub plant_alarms: Vec<String>,
+    /// Speed |v| at the last step before each touchdown (the step that ends on the
+    /// ground), m/s: what the plant compares with `max_touchdown_speed`.
+    pub touchdown_speeds: Vec<f64>,
     /// Landings in place the controller started for the thrust, not for dT_crit: (time,
     /// reason `ThrustExhausted` or `ReserveShort`), from its event log.
     pub forced_landings: Vec<(f64, String)>,
@@ -373,6 +381,7 @@ pub fn fly(setup: &Setup) -> Run {
         max_est_error_tracking: (0.0, 0.0),
         max_tracking_error: 0.0,
         plant_alarms: Vec::new(),
+        touchdown_speeds: Vec::new(),
         forced_landings: Vec::new(),
         why: format!("t_max = {} s", setup.t_max),
     };
@@ -404,6 +413,11 @@ pub fn fly(setup: &Setup) -> Run {
         }
         if s.altitude() > FLOWN_ALTITUDE {
             flown = true;
+        }
+        if s.on_ground && !prev.on_ground {
+            let [vx, vy, vz] = prev.v;
+            run.touchdown_speeds
+                .push((vx * vx + vy * vy + vz * vz).sqrt());
         }
         if !s.on_ground {
             run.min_soe_airborne = run.min_soe_airborne.min(s.soe);
