@@ -137,3 +137,39 @@ def test_command_line(tmp_path):
     df = pd.read_csv(out / "results.csv")
     assert list(df["discharge_factor"]) == [1.0, 2.0] and (df["t_end"] == 10.0).all()
     assert (out / "results.parquet").is_file() and (out / "summary.png").is_file()
+
+
+def test_summary_counts_flight_time_per_cycle_and_landing_soe():
+    """Two cycles by hand: take-off at 0, landing (3 -> 4) at 3 s, take-off after the
+    recharge (4 -> -1) at 5 s, landing at 9 s; the SOE on the ground after the second
+    landing is lower than anywhere in flight."""
+    t = np.arange(12.0)
+    mode = [-1, 1, 3, 4, 4, -1, 1, 1, 3, 4, 4, 4]
+    soe = [1.0, 0.9, 0.8, 0.7, 1.0, 1.0, 0.9, 0.8, 0.6, 0.5, 0.4, 0.3]
+    ground = [1, 0, 0, 1, 1, 1, 0, 0, 0, 1, 1, 1]
+    table = {"time": t, "controller.mode": mode, "plant.battery.soe": soe,
+             "plant.on_ground": ground, "plant.pos.x": [0.0] * 12, "plant.pos.y": [0.0] * 12,
+             "plant.thrust_loss": [0.2] * 12, "controller.thrust_loss_est": [0.2] * 12,
+             "controller.return_count": [0, 0, 1, 1, 1, 1, 1, 1, 2, 2, 2, 2],
+             "controller.emergency": [0] * 12, "controller.mission_status": [0] * 12,
+             "controller.t_gen": [0.0] * 12, "plant.crashed": [0] * 12,
+             "plant.charge_count": [0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 2, 2]}
+    s = campaign.summarize(table)
+    assert s["landings"] == 2 and s["landings_on_pad"] == 2
+    assert s["flight_time_first"] == 3.0 and s["flight_time_mean"] == 3.5
+    assert (s["landing_soe_min"], s["landing_soe_max"]) == (0.5, 0.7)
+    assert s["min_soe"] == 0.3 and s["min_soe_airborne"] == 0.6
+
+
+def test_policy_table_by_policy_and_factor():
+    rows = [dict(return_policy=p, discharge_factor=f, seed=k, error="", landings=2,
+                 landings_on_pad=2 - p, landing_soe_min=0.1 + 0.01 * k, landing_soe_max=0.12,
+                 flight_time_first=300.0 + k, flight_time_mean=290.0, t_first_return=280.0,
+                 min_soe_airborne=0.09, mission_status=2 * p, crashed=False)
+            for p in (0, 1) for f in (1.0, 2.0) for k in (1, 2)]
+    text = campaign.policy_table(pd.DataFrame(rows))
+    lines = text.splitlines()
+    assert len(lines) == 2 + 4 and "flight time, first cycle (s)" in lines[0]
+    assert lines[2] == ("| thrust loss | 1 | 2 | 4 / 4 | 0.110-0.120 | 301.0-302.0 | 290.0 | 280 "
+                        "| 0.090 | 0 | 0 |")
+    assert lines[-1].startswith("| voltage | 2 | 2 | 2 / 4 |") and lines[-1].endswith("| 2 | 0 |")
