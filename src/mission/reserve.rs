@@ -31,10 +31,10 @@
 //!   [`RATE_TAU`], the linear extrapolation for a vehicle without calibration. With a
 //!   calibration the smaller of the two predictions is used.
 //!
-//! At the nominal discharge `phi` is about 1 and `tau(L_max) - tau(theta)` is still 51 s at
+//! At the nominal discharge `phi` is about 1 and `tau(L_max) - tau(theta)` is still 50 s at
 //! dT_M_max = 0.20 (the shipped calibration), so the prediction is not short before the
 //! paper's thresholds; at ten times the nominal speed the collapse from dT_M to `L_max` takes
-//! about 9 s, and the prediction lands the vehicle in place right after the return starts.
+//! about 8 s, and the prediction lands the vehicle in place right after the return starts.
 //! The linear extrapolation alone sees the collapse only once it is under way (at a loss of
 //! about 0.26 at eight to ten times the nominal speed, 2 s before `L_max`): too late to land
 //! from 1.5 m.
@@ -75,8 +75,8 @@ pub const ESTIMATE_LAG: f64 = RATE_TAU;
 /// `2 (1/n + 3/n)` on its end value and `2 (W/2) / (n W^2 / 12)` on its slope, so a dip at
 /// the end moves the end value by `424 / n` s and the slope by `636 / (n W)`: with W = 30 s
 /// (n = 61) by 7 s and 0.35. At ten times the nominal speed 7 s of `tau` are 0.7 s of
-/// prediction; at the nominal speed the prediction at dT_M_max = 0.20 (51 s of hover left
-/// to `L_max`) stays at 51 / 1.35 - 1 = 37 s, far above the descent budget `T_down / K` =
+/// prediction; at the nominal speed the prediction at dT_M_max = 0.20 (50 s of hover left
+/// to `L_max`) stays at 50 / 1.35 - 1 = 36 s, far above the descent budget `T_down / K` =
 /// 7.9 s. The window is full 35 s after lift-off, before the collapse of the shortest
 /// cycle of interest (55 s airborne at ten times the nominal discharge).
 pub const PHI_WINDOW: f64 = 30.0;
@@ -330,5 +330,78 @@ mod tests {
             r.update(theta, false, h);
         }
         assert!(r.time_to_exhaustion(theta).is_finite());
+    }
+
+    /// The shipped calibration's curve (fmu_build's endurance test of the default plant).
+    fn shipped_curve() -> ThrustLossCurve {
+        ThrustLossCurve {
+            knots: [0.1, 65.8, 585.0, 637.6],
+            values: [0.0, 0.1001, 0.1995, 0.5237],
+            slopes: [0.00424, 0.0001885, 0.0001866, 0.01757],
+        }
+    }
+
+    /// Flies `secs` s airborne with the loss on the curve at `phi` times its speed from the
+    /// hover time `tau0`, `dip` subtracted from the estimate during `dip_at`; returns the
+    /// reserve and the last estimate.
+    fn fly_along(
+        phi: f64,
+        tau0: f64,
+        secs: f64,
+        dip: f64,
+        dip_at: (f64, f64),
+    ) -> (ThrustReserve, f64) {
+        let curve = shipped_curve();
+        let mut r = ThrustReserve::new(Some(1.0 - 0.8 * 9.81 / 16.0)).with_curve(curve.clone());
+        let h = 0.01;
+        let mut theta = 0.0;
+        for k in 0..(secs / h).round() as usize {
+            let t = k as f64 * h;
+            let d = if t >= dip_at.0 && t < dip_at.1 {
+                dip
+            } else {
+                0.0
+            };
+            theta = curve.eval(tau0 + phi * t) - d;
+            r.update(theta, false, h);
+        }
+        (r, theta)
+    }
+
+    #[test]
+    fn the_discharge_speed_along_the_curve_predicts_the_collapse() {
+        let l_max = 1.0 - 0.8 * 9.81 / 16.0;
+        let tau_l = hover_time(&shipped_curve(), l_max);
+        // Ten times the calibrated speed, 40 s airborne, ending in the flat part short of the
+        // knee: phi is read exactly, and the prediction is the hover time left over phi,
+        // less the estimate's lag, although the loss still rises slowly.
+        let (r, theta) = fly_along(10.0, 150.0, 40.0, 0.0, (0.0, 0.0));
+        let phi = r.discharge_speed().unwrap();
+        assert!((phi - 10.0).abs() < 1e-3, "{phi}");
+        let left = (tau_l - 550.0) / 10.0 - ESTIMATE_LAG;
+        let t = r.time_to_exhaustion(theta);
+        assert!((t - left).abs() < 0.01, "{t} vs {left}");
+        // The linear extrapolation of the same estimate sees hundreds of seconds.
+        let linear = (l_max - theta) / r.rate() - ESTIMATE_LAG;
+        assert!(linear > 100.0, "{linear}");
+        // No prediction along the curve before the window is full.
+        let (r, theta) = fly_along(10.0, 150.0, SETTLE_TIME + PHI_WINDOW - 1.0, 0.0, (0.0, 0.0));
+        assert!(r.discharge_speed().is_none());
+        assert!(r.time_to_exhaustion(theta) > 100.0);
+    }
+
+    #[test]
+    fn a_manoeuvre_dip_of_the_estimate_does_not_make_the_nominal_reserve_short() {
+        // Nominal speed, arriving at dT_M_max = 0.20 (hover time 587 s) after 40 s, with a
+        // dip of 0.010 for 1 s at the start of the window (it raises phi the most) or at its
+        // end: the prediction stays far above T_down / K = 7.9 s from 1.5 m.
+        let budget = descent_time(1.5, 0.05, 0.5, 0.8) / 0.9;
+        for dip_at in [(10.0, 11.0), (39.0, 40.0)] {
+            let (r, theta) = fly_along(1.0, 547.0, 40.0, 0.010, dip_at);
+            let phi = r.discharge_speed().unwrap();
+            assert!((phi - 1.0).abs() < 0.36, "dip at {dip_at:?}: phi {phi}");
+            let t = r.time_to_exhaustion(theta);
+            assert!(t > 3.0 * budget, "dip at {dip_at:?}: {t} s");
+        }
     }
 }
