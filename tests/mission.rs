@@ -422,12 +422,17 @@ fn much_faster_discharge_takes_the_emergency_path() {
         if let (Some(drift), Some((_, _, _, true))) = (o.emergency_drift, o.landing) {
             assert!(drift < 0.3, "factor {}: drifted {drift} m", o.factor);
         }
-        // An emergency landing off the pad ends the mission (status 2), one over the pad
-        // recharges and goes on.
+        // An emergency landing beyond r_t of the pad ends the mission (status 2, no
+        // take-off after it), one over the pad recharges and goes on. Between r_t = 0.25 m
+        // and the pad's radius 0.3 m the vehicle rests on the pad, so the charger may still
+        // restore the battery; beyond the radius it cannot.
         if let Some((d, _, _, true)) = o.landing {
             if d > R_T_PAD {
                 assert_eq!(o.status, 2, "factor {}", o.factor);
-                assert_eq!(o.charges, 0);
+                assert!(o.run.takeoffs().is_empty(), "factor {}", o.factor);
+            }
+            if d > PAD_RADIUS {
+                assert_eq!(o.charges, 0, "factor {}", o.factor);
             }
         }
     }
