@@ -29,6 +29,7 @@ use serde::{Deserialize, Serialize};
 
 use super::params::{MissionParams, ModeGains};
 use super::policy::{ActivePolicy, Observation};
+use super::threshold::ThrustLossCurve;
 use super::trajectory::RefPoint;
 use guards::ForcedLanding;
 pub use machine::{
@@ -229,6 +230,16 @@ impl Automaton {
     /// The effective end of the mission in generalized time, if any.
     pub fn t_end(&self) -> Option<f64> {
         self.t_end
+    }
+
+    /// The same automaton, the thrust-loss policy's reserve check also predicting along
+    /// the calibrated loss curve dT_fun ([`crate::reserve`]); other policies keep no
+    /// reserve.
+    pub fn with_loss_curve(mut self, curve: ThrustLossCurve) -> Self {
+        if let ActivePolicy::ThrustLoss(policy) = self.policy {
+            self.policy = ActivePolicy::ThrustLoss(policy.with_loss_curve(curve));
+        }
+        self
     }
 
     /// The filtered voltage used by the voltage policy, if a measurement arrived.

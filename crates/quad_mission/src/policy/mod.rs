@@ -25,9 +25,9 @@
 //!    [`BatteryPolicy`]: what it learns each step in [`BatteryPolicy::observe`], what it
 //!    forgets on a recharge and at take-off, its [`ReturnPredicates`], and the
 //!    [`TransitionReason`] a return it starts is logged with.
-//! 2. Here: declare the module, add a variant with the next free code to [`ReturnPolicy`]
-//!    (and to [`ReturnPolicy::from_code`]) and to [`ActivePolicy`] (and to
-//!    [`ActivePolicy::new`] and the two accessors).
+//! 2. Here: declare the module, add a value with the next free code to the
+//!    [`ReturnPolicy`] code table (its conversions are generated) and a variant to
+//!    [`ActivePolicy`] (and to [`ActivePolicy::new`] and the two accessors).
 //! 3. Its parameters, if any: fields of [`super::MissionParams`] with their validation.
 //! 4. The controller FMU: the `return_policy` code and the new parameters in
 //!    `modelDescription/QuadController.xml` and `crates/quad_models/src/fmu/quad_controller.rs`.

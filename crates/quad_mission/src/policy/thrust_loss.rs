@@ -18,6 +18,7 @@ use super::{BatteryPolicy, Observation, ReturnPredicates};
 use crate::automaton::{Hysteresis, TransitionReason};
 use crate::params::MissionParams;
 use crate::reserve::{descent_time, ThrustReserve};
+use crate::threshold::ThrustLossCurve;
 
 /// The thrust-loss policy; its state is the estimate's rate for the reserve check.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -32,6 +33,13 @@ impl ThrustLossPolicy {
         ThrustLossPolicy {
             reserve: ThrustReserve::new(loss_limit),
         }
+    }
+
+    /// The same policy, its reserve check also predicting along the calibrated loss curve
+    /// dT_fun ([`crate::reserve`]).
+    pub fn with_loss_curve(mut self, curve: ThrustLossCurve) -> Self {
+        self.reserve = self.reserve.with_curve(curve);
+        self
     }
 
     /// The rate of the estimate and the time to exhaustion.

@@ -130,8 +130,8 @@ mod tests {
     #[test]
     fn expansion_near_a_reference_is_the_formula_to_rounding() {
         // Both the expansion and the powf formula are within about 5 ulp of the exact
-        // value (checked against 200-bit arithmetic when this was reviewed), so they may
-        // differ by twice that: the bound is 10 EPSILON relative (rho < 1.225).
+        // value (as 200-bit arithmetic shows), so they may differ by twice that: the bound
+        // is 10 EPSILON relative (rho < 1.225).
         let bound = 10.0 * f64::EPSILON;
         for &h0 in &[0.0, 0.7, 3.0, 120.0, 4000.0, 10_999.9] {
             let near = DensityNear::new(h0);
