@@ -302,7 +302,9 @@ impl QuadController {
                     .map_err(model_error)?,
                 ),
                 _ => {
-                    if v.mission_enabled && v.return_policy == 0 {
+                    if v.mission_enabled
+                        && ReturnPolicy::from_code(v.return_policy) == Ok(ReturnPolicy::ThrustLoss)
+                    {
                         let why = match &self.resource_dir {
                             None => "the master gave no usable fmuResourceLocation (a file: \
                                      URI)"
@@ -494,7 +496,9 @@ impl Model for QuadController {
                 "the mission manager's parameters differ from what the variables say",
             ));
         }
-        if v.trajectory != 2 && stack.mission.trajectory() != &self.trajectory()? {
+        if TrajectoryKind::from_code(v.trajectory) != Ok(TrajectoryKind::Waypoints)
+            && stack.mission.trajectory() != &self.trajectory()?
+        {
             return Err(ModelError::new(
                 "the mission manager's trajectory differs from what the variables say",
             ));
