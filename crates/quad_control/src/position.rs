@@ -720,7 +720,10 @@ impl PositionController {
         let n0 = f0.norm();
         let dir = if n0 > 1e-9 * m * self.g { f0 / n0 } else { -e3 };
         let theta = self.theta_hat();
-        let unlimited = (n0 + theta).max(0.0);
+        // A demand to fall faster than gravity is no force at all ([`tilt`]): no
+        // compensation of a loss on a thrust that is not asked for either.
+        let no_force = tilt_limited && n0 == 0.0;
+        let unlimited = if no_force { 0.0 } else { (n0 + theta).max(0.0) };
         let thrust = unlimited.min(self.thrust_max);
         let saturated = unlimited > self.thrust_max;
         let f_d = dir * thrust;
