@@ -396,34 +396,38 @@ mod tests {
     fn validation_names_the_parameter() {
         type Edit = Box<dyn Fn(&mut MissionParams)>;
         let cases: Vec<(Edit, &str)> = vec![
-            (Box::new(|p| p.pad_entry_radius = 0.3), "`r_m`"),
-            (Box::new(|p| p.tracking_entry_radius = 0.2), "`R_m`"),
-            (Box::new(|p| p.dt_m_max = 0.4), "`dT_M_max`"),
-            (Box::new(|p| p.delta_crit = 0.2), "`delta_crit`"),
-            (Box::new(|p| p.delta_m = 0.0), "`delta_M`"),
-            (Box::new(|p| p.z_traj = 1.0), "`z_traj`"),
-            (Box::new(|p| p.v_traj = f64::NAN), "`v_traj`"),
-            (Box::new(|p| p.gains.landing.v_m = 0.0), "`landing.v_M`"),
+            (Box::new(|p| p.pad_entry_radius = 0.3), "r_m"),
+            (Box::new(|p| p.tracking_entry_radius = 0.2), "R_m"),
+            (Box::new(|p| p.dt_m_max = 0.4), "dT_M_max"),
+            (Box::new(|p| p.delta_crit = 0.2), "delta_crit"),
+            (Box::new(|p| p.delta_m = 0.0), "delta_M"),
+            (Box::new(|p| p.z_traj = 1.0), "z_traj"),
+            (Box::new(|p| p.v_traj = f64::NAN), "v_traj"),
+            (Box::new(|p| p.gains.landing.v_m = 0.0), "landing.v_M"),
             (
                 Box::new(|p| p.gains.tracking.k_eps.y = -1.0),
-                "`tracking.K_eps.y`",
+                "tracking.K_eps.y",
             ),
-            (Box::new(|p| p.resume_radius = 0.2), "`resume_radius`"),
-            (Box::new(|p| p.h_a = 1.45), "`h_a`"),
-            (Box::new(|p| p.t_gen_end = -1.0), "`t_gen_end`"),
+            (Box::new(|p| p.resume_radius = 0.2), "resume_radius"),
+            (Box::new(|p| p.h_a = 1.45), "h_a"),
+            (Box::new(|p| p.t_gen_end = -1.0), "t_gen_end"),
             (
                 Box::new(|p| {
                     p.return_policy = ReturnPolicy::Voltage;
                     p.voltage_critical = 15.0;
                 }),
-                "`voltage_critical`",
+                "voltage_critical",
             ),
         ];
         for (f, name) in cases {
             let mut p = MissionParams::default();
             f(&mut p);
-            let e = p.validate().unwrap_err().to_string();
-            assert!(e.contains(name), "{e} should name {name}");
+            let e = p.validate().unwrap_err();
+            match &e {
+                MissionError::Param(p) => assert_eq!(p.name, name, "{e}"),
+                other => panic!("{other} is not a parameter error naming {name}"),
+            }
+            assert!(e.to_string().starts_with(name), "{e} should name {name}");
         }
     }
 }
