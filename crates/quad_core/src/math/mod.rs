@@ -39,17 +39,10 @@ impl ParamError {
 }
 
 impl fmt::Display for ParamError {
-    /// `name message` when the message goes on from the name (`battery.capacity must be >
-    /// 0, got -1`, `... is ...`), else `name: message` (`lawn.x1: degenerate rectangle`).
+    /// `name message`: the message goes on from the name (`battery.capacity must be > 0,
+    /// got -1`, `lawn.x1 degenerate rectangle: ...`).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let continues = ["must ", "is ", "needs "]
-            .iter()
-            .any(|w| self.message.starts_with(w));
-        if continues {
-            write!(f, "{} {}", self.name, self.message)
-        } else {
-            write!(f, "{}: {}", self.name, self.message)
-        }
+        write!(f, "{} {}", self.name, self.message)
     }
 }
 

@@ -216,7 +216,7 @@ fn bad_thevenin_parameters_name_themselves() {
     Plant::new(rint).unwrap();
     assert_eq!(
         BatteryModelKind::from_code(2).unwrap_err().to_string(),
-        "battery.model must be 0 (rint) or 1 (thevenin), got 2"
+        "battery.model must be one of 0 (rint), 1 (thevenin), got 2"
     );
     assert_eq!(BatteryModelKind::from_code(1).unwrap().code(), 1);
 }
