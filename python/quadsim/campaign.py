@@ -119,7 +119,8 @@ def fmu_parameters(task: Mapping) -> dict:
     return params
 
 
-def summarize(table: Mapping, pad=(0.0, 0.0), pad_radius: float = 0.3) -> dict:
+def summarize(table: Mapping, pad=(0.0, 0.0), pad_radius: float = 0.3,
+              start_time: float = 0.0) -> dict:
     """The outcome of a mission from its recorded signals (the names of :data:`RECORD`).
 
     - landings: the disarms after a landing (mode 3 -> 4), on the pad when the horizontal
@@ -128,8 +129,10 @@ def summarize(table: Mapping, pad=(0.0, 0.0), pad_radius: float = 0.3) -> dict:
     - returns: increments of ``return_count``, with the estimate at each and the time of
       the first;
     - landing SOE: ``plant.battery.soe`` at the first sample after each disarm (smallest and largest);
-    - flight time of a cycle: from its take-off (the start, or the mode change 4 -> -1
-      after a recharge) to its landing (the disarm), s;
+    - flight time of a cycle: from its take-off (``start_time``, the mission's start, or
+      the mode change 4 -> -1 after a recharge) to its landing (the disarm), s; the start
+      is given, not read from the table, whose first row is the start in the runner's
+      record and the first sample after it in libcosim's;
     - estimate error: ``|thrust_loss_est - thrust_loss|`` over the samples in tracking
       (mode 1);
     - ``min_soe_airborne``: the smallest SOE while not on the ground (``min_soe`` includes
@@ -151,7 +154,8 @@ def summarize(table: Mapping, pad=(0.0, 0.0), pad_radius: float = 0.3) -> dict:
     soe = np.asarray(table["plant.battery.soe"], dtype=float)
     t = np.asarray(table["time"], dtype=float)
     land_soe = soe[disarm + 1]
-    takeoffs = np.concatenate([[t[0]], t[np.flatnonzero((mode[:-1] == 4) & (mode[1:] == -1)) + 1]])
+    takeoffs = np.concatenate([[start_time],
+                               t[np.flatnonzero((mode[:-1] == 4) & (mode[1:] == -1)) + 1]])
     flight = np.array([t[i + 1] - takeoffs[takeoffs <= t[i + 1]].max() for i in disarm])
     airborne = np.asarray(table["plant.on_ground"]) == 0
     crashed = bool(np.any(np.asarray(table["plant.crashed"]) != 0))

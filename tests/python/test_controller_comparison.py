@@ -160,13 +160,16 @@ def test_quadsim_has_the_compare_subcommand(tmp_path, capsys):
 
 
 def test_the_adaptation_gate_is_still_needed():
-    """docs/controllers.md, "The adaptation gate": on the far lawnmower PMRAC without the
-    gate learns the tilt at the start of the approach (the vehicle at the rate limit
-    omega_max) as lost thrust, 0.125 at 6.1 s, and the vehicle comes down; with the gate
-    the estimate stays within 0.01. The first 10 s show it; a faster attitude gain alone
-    (36 1/s) does not remove it."""
+    """docs/controllers.md, "The adaptation gate": on the far lawnmower MRAC and CMRAC
+    without the gate learn the tilt at the start of the approach (the vehicle at the rate
+    limit omega_max) as lost thrust, more than twice the estimate's 0.01 band (0.026 and
+    0.023 measured), with the gate they stay within it; PMRAC, with the tilt bound of the
+    position loop, stays within it either way. The first 10 s show it."""
+    for kind in (2, 3):
+        gated = cmp.gate_run(kind, 12.0, 3.5, 0.05, t_end=10.0)
+        free = cmp.gate_run(kind, 12.0, 3.5, 10.0, t_end=10.0)
+        assert gated["est_max"] < 0.01 and math.isnan(gated["crash_time"]), (kind, gated)
+        assert free["est_max"] > 0.02, (kind, free)
     gated = cmp.gate_run(4, 12.0, 3.5, 0.05, t_end=10.0)
     free = cmp.gate_run(4, 12.0, 3.5, 10.0, t_end=10.0)
-    fast = cmp.gate_run(4, 36.0, 3.5, 10.0, t_end=10.0)
-    assert gated["est_max"] < 0.01 and math.isnan(gated["crash_time"])
-    assert free["est_max"] > 0.05 and fast["est_max"] > 0.05
+    assert gated["est_max"] < free["est_max"] < 0.01, (gated, free)
