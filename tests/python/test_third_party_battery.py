@@ -116,7 +116,13 @@ def test_third_party_battery_flies_a_mission_with_a_recharge(thevenin_fmu):
     u = tab["plant.battery.voltage"][k]
     law = np.clip(K_U * (1.0 - u / U_FULL), 0.0, None)
     assert np.abs(tab["plant.thrust_loss"][k] - law).max() < 1e-9
-    assert np.abs(u - tab["pack.voltage"][k]).max() < 0.05
+    # One step late: within 0.05 V, but for a sample that falls in the one step after the
+    # recharge restores the pack (its voltage jumps by about 2.5 V), which only the charges
+    # may cause.
+    pack_u = tab["pack.voltage"][k]
+    jump = np.abs(np.diff(pack_u, prepend=pack_u[0])) > 1.0
+    assert jump.sum() <= s["charges"], np.flatnonzero(jump)
+    assert np.abs(u - pack_u)[~jump].max() < 0.05
     # The battery's own behaviour drives it: under load about 14.6 V at SOC 0.29 falling
     # to about 14.1 V at the return (SOC 0.16); the loss rises from 0.16 to about 0.19.
     fly = (tab["controller.mode"] == 1)
