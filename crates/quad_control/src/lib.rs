@@ -161,6 +161,8 @@ quad_core::code_table! {
     }
 }
 
+// Written out: the code table declares the variants, and `#[default]` cannot go through it.
+#[allow(clippy::derivable_impls)]
 impl Default for ControllerKind {
     fn default() -> Self {
         ControllerKind::Pmrac
