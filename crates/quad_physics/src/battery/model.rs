@@ -46,6 +46,30 @@ pub struct Electrical {
     pub limited: bool,
 }
 
+/// The loaded voltage of a full battery (open-circuit voltage `ocv_full`, series
+/// resistance `r0`) at the hover power `p_hover`, eq. (8); an error naming the resistance
+/// parameter `r0_name` when the battery cannot deliver that power.
+pub fn full_loaded_voltage(
+    ocv_full: f64,
+    r0: f64,
+    r0_name: &str,
+    p_hover: f64,
+) -> Result<f64, ParamError> {
+    quad_core::math::check_finite("hover power", p_hover)?;
+    let e = operating_point(ocv_full, r0, p_hover, false);
+    if e.limited {
+        return Err(ParamError::new(
+            r0_name,
+            format!(
+                "too large: a full battery cannot deliver the hover power {p_hover} W \
+                 (maximum {} W)",
+                e.power_delivered
+            ),
+        ));
+    }
+    Ok(e.voltage)
+}
+
 /// Eqs. (6)-(8) for a source voltage `ocv` behind a resistance `r0` > 0 and demand `p`, with
 /// the brownout rule (maximum power `ocv^2 / (4 r0)` when eq. (8) has no real root) and the
 /// cut-off (`depleted`: a positive demand gets nothing). Never NaN for finite inputs.

@@ -323,19 +323,12 @@ impl BatteryModel for TheveninBattery {
 
     /// At SOC 1, `U_1 = 0`.
     fn full_loaded_voltage(&self, p: f64) -> Result<f64, ParamError> {
-        quad_core::math::check_finite("hover power", p)?;
-        let e = operating_point(self.params.ocv(1.0), self.params.r0, p, false);
-        if e.limited {
-            return Err(ParamError::new(
-                "battery.thevenin.R0",
-                format!(
-                    "too large: a full battery cannot deliver the hover power {p} W \
-                     (maximum {} W)",
-                    e.power_delivered
-                ),
-            ));
-        }
-        Ok(e.voltage)
+        super::model::full_loaded_voltage(
+            self.params.ocv(1.0),
+            self.params.r0,
+            "battery.thevenin.R0",
+            p,
+        )
     }
 
     fn set_discharge_factor(&mut self, df: f64) -> Result<(), ParamError> {

@@ -18,9 +18,9 @@
 //! (`MAX_LOSS = 0.999`, so `loss` is always in [0, 1) and lambda > 0 as the paper requires;
 //! total loss of thrust happens only through the battery cut-off or brownout).
 
-use super::rint::{operating_point, RintParams};
+use super::rint::RintParams;
 use quad_core::math::spline::CubicSpline;
-use quad_core::math::{check_finite, check_non_negative, check_positive, ParamError};
+use quad_core::math::{check_non_negative, check_positive, ParamError};
 use serde::{Deserialize, Serialize};
 
 /// Largest loss any model returns (loss is in [0, 1)).
@@ -145,19 +145,12 @@ impl ThrustLossModel {
 /// `p_hover` watts, eqs. (6)-(8). An error if the pack cannot deliver it.
 pub fn loaded_voltage_full(battery: &RintParams, p_hover: f64) -> Result<f64, ParamError> {
     battery.validate()?;
-    check_finite("hover power", p_hover)?;
-    let e = operating_point(battery.ocv(1.0), battery.r0_init, p_hover, false);
-    if e.limited {
-        return Err(ParamError::new(
-            "battery.r0_init",
-            format!(
-                "too large: a full battery cannot deliver the hover power {p_hover} W \
-                 (maximum {} W)",
-                e.power_delivered
-            ),
-        ));
-    }
-    Ok(e.voltage)
+    super::model::full_loaded_voltage(
+        battery.ocv(1.0),
+        battery.r0_init,
+        "battery.r0_init",
+        p_hover,
+    )
 }
 
 #[cfg(test)]
