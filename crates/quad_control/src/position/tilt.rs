@@ -35,10 +35,17 @@ pub fn limit(f0: Vector3<f64>, cos_max: f64) -> (Vector3<f64>, bool) {
         let changed = f0.norm() > 0.0;
         return (Vector3::zeros(), changed);
     }
-    let horizontal = f0.x.hypot(f0.y);
     if cos_max <= 0.0 {
         return (f0, false);
     }
+    // Within the bound when |f_h|^2 <= (|f_z| tan(alpha_max))^2: squares, so the common
+    // case needs no square root.
+    let horizontal_sq = f0.x * f0.x + f0.y * f0.y;
+    let tan_max_sq = (1.0 - cos_max * cos_max).max(0.0) / (cos_max * cos_max);
+    if horizontal_sq <= up * up * tan_max_sq {
+        return (f0, false);
+    }
+    let horizontal = f0.x.hypot(f0.y);
     let sin_max = (1.0 - cos_max * cos_max).max(0.0).sqrt();
     let h_max = up * sin_max / cos_max;
     if horizontal <= h_max {

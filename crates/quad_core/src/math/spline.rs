@@ -203,17 +203,16 @@ impl CubicSpline {
         })
     }
 
-    /// Piece index for `x` (end pieces extended outside the range).
+    /// Piece index for `x` (end pieces extended outside the range): the number of interior
+    /// breaks at or below `x` (0 for NaN), counted from the top, where a discharge starts.
+    #[inline]
     fn piece(&self, x: f64) -> usize {
-        let last = self.coeffs.len() - 1;
-        let mut j = 0;
-        while j < last && x >= self.breaks[j + 1] {
-            j += 1;
-        }
-        j
+        let interior = &self.breaks[1..self.coeffs.len()];
+        interior.iter().rposition(|&b| x >= b).map_or(0, |k| k + 1)
     }
 
     /// s(x).
+    #[inline]
     pub fn eval(&self, x: f64) -> f64 {
         let j = self.piece(x);
         let c = &self.coeffs[j];
@@ -351,6 +350,27 @@ pub fn fit_three_pieces(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn each_point_falls_in_the_piece_of_the_breaks_below_it() {
+        let xs: Vec<f64> = (0..=20).map(|i| i as f64 * 0.05).collect();
+        let ys: Vec<f64> = xs.iter().map(|x| x * x).collect();
+        let s = CubicSpline::fit(&xs, &ys, &[0.1, 0.9]).unwrap();
+        let cases = [
+            (-1.0, 0),
+            (0.0, 0),
+            (0.0999, 0),
+            (0.1, 1),
+            (0.5, 1),
+            (0.9, 2),
+            (1.0, 2),
+            (7.0, 2),
+            (f64::NAN, 0),
+        ];
+        for (x, piece) in cases {
+            assert_eq!(s.piece(x), piece, "x = {x}");
+        }
+    }
 
     #[test]
     fn reproduces_a_cubic_exactly() {

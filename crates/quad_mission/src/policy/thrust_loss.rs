@@ -98,10 +98,17 @@ impl BatteryPolicy for ThrustLossPolicy {
     /// At the estimate's current rate the thrust runs out before a landing in place from
     /// `altitude` would be complete, with the safety factor K of eq. (44):
     /// `T_exhaust K < T_down` ([`crate::reserve`]).
+    ///
+    /// Without a prediction (`T_exhaust` infinite: no thrust limit, or still settling after
+    /// lift-off) the reserve is never short, and the descent time is not computed.
     fn reserve_short(&self, params: &MissionParams, theta: f64, altitude: f64) -> bool {
+        let t_exhaust = self.reserve.time_to_exhaustion(theta);
+        if t_exhaust == f64::INFINITY {
+            return false;
+        }
         let landing = params.gains.landing;
         let t_down = descent_time(altitude, params.h_a, landing.k_eps.z, landing.v_m);
-        self.reserve.time_to_exhaustion(theta) * params.k_safety < t_down
+        t_exhaust * params.k_safety < t_down
     }
 
     fn return_reason(&self) -> TransitionReason {

@@ -124,6 +124,7 @@ impl ThrustLossModel {
 
     /// Thrust loss 1 - lambda in [0, MAX_LOSS] for state of energy `soe` and loaded voltage
     /// `u_l` (each model uses one of them).
+    #[inline]
     pub fn loss(&self, soe: f64, u_l: f64) -> f64 {
         let loss = match self {
             ThrustLossModel::SoeSpline(spline) => spline.eval(soe.clamp(0.0, 1.0)),
