@@ -13,12 +13,15 @@
  * Run:   target/ab_dostep A.so B.so RESOURCES_URI INPUTS GUID ROUNDS
  *   INPUTS is a recording written by `cargo run --release -p fmu_build --bin bench`
  *   (target/bench/<FMU>.inputs), RESOURCES_URI the unpacked FMU's resources
- *   (file:///.../target/bench/fmu/<FMU>/resources), GUID the one in its modelDescription.
+ *   (file:///.../target/bench/fmu/<FMU>/resources), GUID the one in its modelDescription,
+ *   or GUID_A,GUID_B when the two builds come from different descriptions (a variable
+ *   added between them changes the GUID; the recorded inputs must keep their references).
  */
 #include <dlfcn.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 typedef void *C;
@@ -102,7 +105,20 @@ int main(int argc, char **argv) {
         fprintf(stderr, "usage: %s A.so B.so RESOURCES_URI INPUTS GUID ROUNDS\n", argv[0]);
         return 2;
     }
-    const char *uri = argv[3], *inputs = argv[4], *guid = argv[5];
+    const char *uri = argv[3], *inputs = argv[4];
+    char guid_a[128], guid_b[128];
+    const char *comma = strchr(argv[5], ',');
+    size_t len_a = comma ? (size_t)(comma - argv[5]) : strlen(argv[5]);
+    const char *rest = comma ? comma + 1 : argv[5];
+    if (len_a == 0 || len_a >= sizeof guid_a || strlen(rest) == 0 || strlen(rest) >= sizeof guid_b ||
+        strchr(rest, ',')) {
+        fprintf(stderr, "GUID must be one GUID or GUID_A,GUID_B, got %s\n", argv[5]);
+        return 2;
+    }
+    memcpy(guid_a, argv[5], len_a);
+    guid_a[len_a] = 0;
+    strcpy(guid_b, rest);
+    const char *guid[2] = {guid_a, guid_b};
     int rounds = atoi(argv[6]);
     if (rounds < 1) {
         fprintf(stderr, "ROUNDS must be >= 1, got %s\n", argv[6]);
@@ -133,7 +149,7 @@ int main(int argc, char **argv) {
         for (int k = 0; k < 2; k++) {
             int w = (r & 1) ? 1 - k : k;
             Api *a = &api[w];
-            C c = a->instantiate("ab", 1, guid, uri, &cb, 0, 0);
+            C c = a->instantiate("ab", 1, guid[w], uri, &cb, 0, 0);
             if (!c || a->setup(c, 0, 0.0, 0.0, 0, 0.0) || a->enter(c) || a->exit(c)) {
                 fprintf(stderr, "%s: instantiate/initialize failed\n", argv[1 + w]);
                 return 1;

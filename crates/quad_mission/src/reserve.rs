@@ -97,12 +97,34 @@ struct Fit {
 
 /// Time for the setpoint law (40) with gain `k` (1/s) and speed limit `v_m` (m/s) to bring
 /// the altitude from `h` down to `h_a` (s); 0 at or below `h_a`.
+///
+/// `ln(sinh(a) / sinh(b)) = (a - b) + ln((1 - e^(-2a)) / (1 - e^(-2b)))` with
+/// `a = K h / v_M`, `b = K h_a / v_M`: finite where `sinh(a)` overflows (`a` > 710, e.g.
+/// 7 m at K = 10, v_M = 0.1), and accurate for small `b` through `exp_m1`.
 pub fn descent_time(h: f64, h_a: f64, k: f64, v_m: f64) -> f64 {
     if h <= h_a || h_a <= 0.0 {
         return 0.0;
     }
-    let s = |x: f64| (k * x / v_m).sinh();
-    (s(h) / s(h_a)).ln() / k
+    let (a, b) = (k * h / v_m, k * h_a / v_m);
+    ((a - b) + ((-2.0 * a).exp_m1() / (-2.0 * b).exp_m1()).ln()) / k
+}
+
+/// An upper bound of [`descent_time`] by algebra alone (one square root, no `sinh` or `ln`),
+/// so the reserve check can skip the exact time while the reserve is far from short.
+///
+/// With `a = K h / v_M > b = K h_a / v_M > 0`:
+/// `sinh(a) / sinh(b) = e^(a - b) (1 - e^(-2a)) / (1 - e^(-2b)) <= e^(a - b) / (1 - e^(-2b))`;
+/// `1 - e^(-x) >= x / (1 + x)` (from `e^x >= 1 + x`), so with `x = 2b`, `y = (1 + x) / x`:
+/// `T_down <= (a - b) / K + ln(y) / K`, and `ln(y) <= (y - 1) / sqrt(y)` for `y >= 1`. Hence
+/// `T_down <= (h - h_a) / v_M + (y - 1) / (K sqrt(y))`: 9.6 s against the exact 7.1 s from
+/// 1.5 m with the default landing gains. 0 where [`descent_time`] is 0.
+pub fn descent_time_bound(h: f64, h_a: f64, k: f64, v_m: f64) -> f64 {
+    if h <= h_a || h_a <= 0.0 {
+        return 0.0;
+    }
+    let x = 2.0 * k * h_a / v_m;
+    let y = (1.0 + x) / x;
+    (h - h_a) / v_m + (y - 1.0) / (k * y.sqrt())
 }
 
 /// The filtered rate of the normalized thrust-loss estimate and the prediction built on it.
@@ -258,6 +280,38 @@ fn hover_time(curve: &ThrustLossCurve, loss: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_descent_time_bound_is_above_the_exact_time() {
+        let mut worst = f64::INFINITY;
+        for &h_a in &[0.01, 0.05, 0.2, 1.0] {
+            for &k in &[0.1, 0.5, 2.0, 10.0] {
+                for &v_m in &[0.1, 0.8, 3.0] {
+                    for i in 1..200 {
+                        let h = h_a * (1.0 + 0.05 * i as f64 * i as f64);
+                        let exact = descent_time(h, h_a, k, v_m);
+                        let bound = descent_time_bound(h, h_a, k, v_m);
+                        assert!(
+                            exact.is_finite() && exact > 0.0 && bound >= exact,
+                            "h {h} h_a {h_a} k {k} v_m {v_m}: {exact} {bound}"
+                        );
+                        worst = worst.min(bound - exact);
+                    }
+                }
+            }
+        }
+        assert!(worst >= 0.0, "{worst}");
+        // At the defaults from 1.5 m the bound is within 3 s of the exact 7.1 s.
+        let (exact, bound) = (
+            descent_time(1.5, 0.05, 0.5, 0.8),
+            descent_time_bound(1.5, 0.05, 0.5, 0.8),
+        );
+        assert!(
+            (7.0..7.2).contains(&exact) && bound - exact < 3.0,
+            "{exact} {bound}"
+        );
+        assert_eq!(descent_time_bound(0.05, 0.05, 0.5, 0.8), 0.0);
+    }
 
     #[test]
     fn descent_time_solves_the_setpoint_law() {

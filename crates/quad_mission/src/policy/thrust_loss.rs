@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use super::{BatteryPolicy, Observation, ReturnPredicates};
 use crate::automaton::{Hysteresis, TransitionReason};
 use crate::params::MissionParams;
-use crate::reserve::{descent_time, ThrustReserve};
+use crate::reserve::{descent_time, descent_time_bound, ThrustReserve};
 use crate::threshold::ThrustLossCurve;
 
 /// The thrust-loss policy; its state is the estimate's rate for the reserve check.
@@ -99,16 +99,22 @@ impl BatteryPolicy for ThrustLossPolicy {
     /// `altitude` would be complete, with the safety factor K of eq. (44):
     /// `T_exhaust K < T_down` ([`crate::reserve`]).
     ///
-    /// Without a prediction (`T_exhaust` infinite: no thrust limit, or still settling after
-    /// lift-off) the reserve is never short, and the descent time is not computed.
+    /// The exact descent time is computed only when the reserve may be short: not without a
+    /// prediction (`T_exhaust` infinite: no thrust limit, or still settling after lift-off),
+    /// and not while `T_exhaust K` is above [`descent_time_bound`] (with a margin far above
+    /// the rounding of either), so the answer is the exact comparison's.
     fn reserve_short(&self, params: &MissionParams, theta: f64, altitude: f64) -> bool {
         let t_exhaust = self.reserve.time_to_exhaustion(theta);
         if t_exhaust == f64::INFINITY {
             return false;
         }
         let landing = params.gains.landing;
-        let t_down = descent_time(altitude, params.h_a, landing.k_eps.z, landing.v_m);
-        t_exhaust * params.k_safety < t_down
+        let (h_a, k, v_m) = (params.h_a, landing.k_eps.z, landing.v_m);
+        let budget = t_exhaust * params.k_safety;
+        if budget >= descent_time_bound(altitude, h_a, k, v_m) * (1.0 + 1e-9) {
+            return false;
+        }
+        budget < descent_time(altitude, h_a, k, v_m)
     }
 
     fn return_reason(&self) -> TransitionReason {
