@@ -328,7 +328,7 @@
     <!-- 59 -->
     <ScalarVariable name="att.k" valueReference="59" causality="parameter" variability="fixed"
       description="Attitude gain of the rate command law, roll and pitch">
-      <Real unit="1/s" min="0" start="12.0"/>
+      <Real unit="1/s" min="0" start="38.0"/>
     </ScalarVariable>
     <!-- 60 -->
     <ScalarVariable name="omega_max" valueReference="60" causality="parameter" variability="fixed"
@@ -562,8 +562,8 @@
     </ScalarVariable>
     <!-- 106 -->
     <ScalarVariable name="adapt.max_axis_error" valueReference="106" causality="parameter" variability="fixed"
-      description="The adaptive law pauses while the measured thrust axis is farther than this from the commanded one (R ~ R_d does not hold)">
-      <Real unit="rad" min="0" start="0.05"/>
+      description="The adaptive law pauses while the measured thrust axis is farther than this from the commanded one (R ~ R_d does not hold); default sqrt(2 x 0.01): the false loss 1 - cos of an axis error within it stays below 0.01">
+      <Real unit="rad" min="0" start="0.14"/>
     </ScalarVariable>
     <!-- 107 -->
     <ScalarVariable name="thrust_max" valueReference="107" causality="parameter" variability="fixed"

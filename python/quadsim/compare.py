@@ -395,8 +395,10 @@ def write(runs, rows, out: Path) -> list[Path]:
 # --------------------------------------------------------------------------------------
 
 #: (controller code, att.k, omega_max, adapt.max_axis_error) of the gate measurement.
-GATE_CASES = [(c, 12.0, 3.5, gate) for c in ADAPTIVE for gate in (0.05, 10.0)] + [
-    (4, 24.0, 3.5, 10.0), (4, 36.0, 3.5, 10.0), (4, 12.0, 10.0, 10.0), (4, 24.0, 10.0, 10.0)]
+#: The defaults: att.k = 38 1/s (time-scale separation), the gate sqrt(0.02) = 0.14 rad; 10 rad
+#: is no gate. The earlier attitude gain 12 1/s and a faster rate limit for comparison.
+GATE_CASES = [(c, 38.0, 3.5, gate) for c in ADAPTIVE for gate in (0.14, 10.0)] + [
+    (c, 12.0, 3.5, 10.0) for c in ADAPTIVE] + [(2, 38.0, 10.0, 10.0)]
 GATE_RECORD = ["plant.thrust_loss", "plant.crashed", "controller.thrust_loss_est",
                "controller.mode", "controller.tracking_error"]
 

@@ -160,16 +160,16 @@ def test_quadsim_has_the_compare_subcommand(tmp_path, capsys):
 
 
 def test_the_adaptation_gate_is_still_needed():
-    """docs/controllers.md, "The adaptation gate": on the far lawnmower MRAC and CMRAC
-    without the gate learn the tilt at the start of the approach (the vehicle at the rate
-    limit omega_max) as lost thrust, more than twice the estimate's 0.01 band (0.026 and
-    0.023 measured), with the gate they stay within it; PMRAC, with the tilt bound of the
-    position loop, stays within it either way. The first 10 s show it."""
+    """docs/controllers.md, "The adaptation gate": on the far lawnmower, with the attitude
+    loop separated from the position loop (att.k = 38 1/s), MRAC and CMRAC without the gate
+    learn the tilt of a lawnmower turn (at 36.5 s) as lost thrust beyond the estimate's 0.01
+    band (0.017 and 0.015 measured); with the derived gate, sqrt(0.02) = 0.14 rad, they stay
+    well within it. PMRAC stays within the band either way. The first 40 s show it."""
     for kind in (2, 3):
-        gated = cmp.gate_run(kind, 12.0, 3.5, 0.05, t_end=10.0)
-        free = cmp.gate_run(kind, 12.0, 3.5, 10.0, t_end=10.0)
+        gated = cmp.gate_run(kind, 38.0, 3.5, 0.14, t_end=40.0)
+        free = cmp.gate_run(kind, 38.0, 3.5, 10.0, t_end=40.0)
         assert gated["est_max"] < 0.01 and math.isnan(gated["crash_time"]), (kind, gated)
-        assert free["est_max"] > 0.02, (kind, free)
-    gated = cmp.gate_run(4, 12.0, 3.5, 0.05, t_end=10.0)
-    free = cmp.gate_run(4, 12.0, 3.5, 10.0, t_end=10.0)
+        assert free["est_max"] > 0.01, (kind, free)
+    gated = cmp.gate_run(4, 38.0, 3.5, 0.14, t_end=40.0)
+    free = cmp.gate_run(4, 38.0, 3.5, 10.0, t_end=40.0)
     assert gated["est_max"] < free["est_max"] < 0.01, (gated, free)

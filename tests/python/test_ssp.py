@@ -284,7 +284,9 @@ def assert_same_mission(ref: dict, other: dict, label: str) -> dict:
     for k in ea:
         assert len(ea[k]) == len(eb[k]), f"{label}: {len(eb[k])} {k} events, the runner has {len(ea[k])}"
         dt = np.abs(ea[k] - eb[k])
-        assert dt.max(initial=0.0) <= SAMPLE, f"{label}: {k} times {eb[k]} vs the runner's {ea[k]}"
+        # At most one sample apart (545.85 - 545.8 is 0.0500000000000682 in binary).
+        one_sample = SAMPLE * (1.0 + 1e-9)
+        assert dt.max(initial=0.0) <= one_sample, f"{label}: {k} times {eb[k]} vs the runner's {ea[k]}"
     # Estimate at each return start.
     est_a = np.asarray(ref["controller.thrust_loss_est"])
     est_b = np.interp(ref["time"], other["time"], other["controller.thrust_loss_est"])

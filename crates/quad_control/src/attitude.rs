@@ -122,11 +122,15 @@ pub struct RateCommand {
 
 /// Proportional attitude law on the quaternion error with rate feed-forward and saturation.
 ///
-/// Defaults: `k = (12, 12, 4)` 1/s (roll, pitch, yaw): about 2.7 times the horizontal
-/// position bandwidth (4.47 rad/s), so the position loop sees `R ~ R_d`; `k h = 0.12` at
-/// `h = 10 ms`, well inside
-/// the stability limit `k h < 2` of the sampled first-order loop. `omega_max = 3.5 rad/s`
-/// (200 deg/s, a typical autopilot rate limit).
+/// Defaults: `k = (38, 38, 4)` 1/s (roll, pitch, yaw). Requirement (time-scale separation,
+/// docs/controllers.md): the roll/pitch loop, a first-order lag `1 / (1 + s / k)` on the
+/// thrust direction, at least three times faster than the horizontal position loop's
+/// crossover (12.6 rad/s), so the position loop sees `R ~ R_d` and the lag costs it at
+/// most `atan(1/3)` = 18 deg at crossover: `k >= 37.8`. The horizontal loop then keeps a
+/// phase margin of 65 deg (83 without the lag). `k h = 0.38` at the largest communication
+/// step, 10 ms: inside the limit `k h < 1` of the sampled loop with the one-step delay of
+/// the co-simulation. `omega_max = 3.5 rad/s` (200 deg/s, a typical autopilot rate limit).
+/// Yaw (4 1/s) is not coupled to the position loop and keeps its slower gain.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AttitudeController {
     /// Proportional gains per body axis (1/s), each >= 0.
@@ -138,7 +142,7 @@ pub struct AttitudeController {
 impl Default for AttitudeController {
     fn default() -> Self {
         AttitudeController {
-            k: Vector3::new(12.0, 12.0, 4.0),
+            k: Vector3::new(38.0, 38.0, 4.0),
             omega_max: 3.5,
         }
     }
@@ -350,12 +354,13 @@ mod tests {
             assert_eq!(cmd.status, status);
             assert_eq!(cmd.omega, Vector3::zeros());
         }
-        // Non-normalized but valid quaternion works; NaN feed-forward ignored.
+        // Non-normalized but valid quaternion works; NaN feed-forward ignored. (An error
+        // of 0.05 rad stays below the rate limit: 38 x 0.05 = 1.9 < 3.5 rad/s.)
         let q = Quaternion::new(2.0, 0.0, 0.0, 0.0);
-        let qd = UnitQuaternion::from_euler_angles(0.1, 0.0, 0.0);
+        let qd = UnitQuaternion::from_euler_angles(0.05, 0.0, 0.0);
         let cmd = ctl.rate_command(&q, qd.quaternion(), &Vector3::new(f64::NAN, 0.0, 0.0));
         assert_eq!(cmd.status, AttitudeStatus::Ok);
-        assert!((cmd.omega.x - ctl.k.x * 0.1).abs() < 1e-9, "{}", cmd.omega);
+        assert!((cmd.omega.x - ctl.k.x * 0.05).abs() < 1e-9, "{}", cmd.omega);
         assert!(AttitudeController::new(-1.0, 3.0).is_err());
         let e = AttitudeController::new(5.0, 0.0).unwrap_err();
         assert!(e.to_string().contains("omega_max"));

@@ -105,9 +105,9 @@ pub type Matrix6x15 = SMatrix<f64, 6, 15>;
 /// -1.88 and -10.6 1/s), so R_m + 0.032 = 0.102 m < R_t; with kp.xy = 6, kv.xy = 4 it is
 /// 0.071 m (0.141 m > R_t: the vehicle fell back to the approach at nearly every resume).
 ///
-/// Time-scale separation: the horizontal loop crosses over at 12.6 rad/s, so the attitude
-/// loop (att.k = 12 1/s) is not several times faster: it costs the horizontal loop 42 deg
-/// of its 83 deg phase margin. Vertically the estimate's dominant root (-1 1/s with the
+/// Time-scale separation: the horizontal loop crosses over at 12.6 rad/s; the attitude
+/// loop (att.k = 38 1/s, derived from that: [`crate::attitude::AttitudeController`]) is
+/// three times faster and leaves it 65 deg of its 83 deg phase margin. Vertically the estimate's dominant root (-1 1/s with the
 /// derived adaptive gain) is 3.1 times slower than the loop's poles (-3.13 +- 1.65i). With
 /// a ZOH at `h = 10 ms`, `w_n h < 0.04`:
 /// the sampled loop is practically the continuous one. PD sag in hover at thrust
