@@ -431,3 +431,79 @@ def test_python_calibration_matches_the_shipped_one(fmus, tmp_path):
     np.testing.assert_allclose(cal["curve"]["values"], shipped["curve"]["values"], atol=0.005)
     # The record ran until the estimate saturated (at theta_max / (m g + theta_max) = 0.5).
     assert cal["max_loss"] > 0.49 and cal["samples"] > 0.95 * shipped["samples"]
+
+
+# -- a survey of real size (issue 13) -------------------------------------------------------
+
+def resumed_twice(w: Watch) -> bool:
+    return w.resumes_after_recharge >= 2
+
+
+@pytest.fixture(scope="module")
+def far(fmus):
+    """The far lawnmower (``quadsim.scenarios``, area ``far``: 60 m x 40 m, near edge 20 m
+    from the pad, far corners 82 m away) flown through fmpy until it has resumed the survey
+    after its second recharge: two battery cycles whose returns start from different
+    distances."""
+    from quadsim.scenarios import area_parameters
+
+    m = fly({"trajectory": 1, **area_parameters(1, "far")}, t_max=1500.0, stop=resumed_twice)
+    print(f"\nfar survey: {m.steps} steps ({m.steps * H:.0f} s) in {m.wall:.1f} s wall")
+    return m
+
+
+def test_far_survey_lands_every_cycle_on_the_pad_and_resumes_where_it_stopped(far):
+    sv = start_values("QuadController")
+    r_t, R_m, R_t = float(sv["r_t"]), float(sv["R_m"]), float(sv["R_t"])
+    landings = far.landings()
+    assert len(landings) >= 2
+    for s in landings:
+        assert s.frm == 3 and not s.j_to, (s.t, s.frm, s.j_to)
+        assert s.pad_distance() <= r_t, (s.t, s.pad_distance())
+    pairs = far.interruption_resume_pairs()
+    assert len(pairs) >= 2
+    for i, r in pairs:
+        assert i.pad_distance() > 20.0, "interrupted on the survey, not on the way to it"
+        # Eq. (42)'s generalized time: the mission resumes at the point where it stopped,
+        # and the vehicle re-enters tracking within (R_m + R_t) / 2 of it.
+        assert np.linalg.norm(r.r() - i.p()) <= (R_m + R_t) / 2
+        assert np.linalg.norm(r.p() - i.p()) <= (R_m + R_t) / 2
+        print(f"far survey: left at t = {i.t:.1f} s, {i.pad_distance():.1f} m from the pad, "
+              f"estimate {i.s['thrust_loss_est']:.4f}; resumed at t = {r.t:.1f} s, "
+              f"{np.linalg.norm(r.p() - i.p()) * 1000:.1f} mm from where it left")
+    airborne = far.col("plant.on_ground") == 0
+    assert np.all(far.col("plant.battery.soe")[airborne] > 0.0)
+    assert not np.any(far.col("plant.crashed"))
+    assert np.all(far.col("controller.mission_status") == 0)
+    assert not np.any(far.col("controller.emergency"))
+
+
+def test_far_survey_return_threshold_falls_with_the_distance_home(far):
+    """Eq. (44) along the path: in tracking, dT_M never rises with the distance from the
+    pad, and it spans a visible range over the survey. dT_M is computed from the position
+    at the start of the step, the sample holds the one after it (1 mm apart at 0.5 m/s):
+    samples closer than 1 cm in distance are not compared."""
+    tracking = far.col("controller.mode") == 1
+    d = np.hypot(far.col("plant.pos.x"), far.col("plant.pos.y"))[tracking]
+    dt_m = far.col("controller.dT_M")[tracking]
+    order = np.argsort(d, kind="stable")
+    d, dt_m = d[order], dt_m[order]
+    # For each sample, the smallest dT_M among the samples more than 1 cm nearer the pad.
+    nearer_min = np.minimum.accumulate(dt_m)
+    k = np.searchsorted(d, d - 0.01, side="left") - 1
+    has_nearer = k >= 0
+    rises = dt_m[has_nearer] > nearer_min[k[has_nearer]] + 1e-12
+    assert not np.any(rises), list(zip(d[has_nearer][rises][:5], dt_m[has_nearer][rises][:5]))
+    print(f"far survey: dT_M {dt_m[0]:.4f} at {d[0]:.1f} m, {dt_m[-1]:.4f} at {d[-1]:.1f} m")
+    assert d[0] < 25.0 and d[-1] > 75.0
+    assert dt_m[-1] < dt_m[0] - 0.01
+
+
+def test_far_survey_returns_at_a_lower_loss_the_farther_it_is(far):
+    returns = sorted((i.pad_distance(), i.s["thrust_loss_est"])
+                     for i, _ in far.interruption_resume_pairs())
+    print(f"far survey: returns (distance from the pad m, estimate) {returns}")
+    assert len(returns) >= 2
+    for (d0, e0), (d1, e1) in zip(returns, returns[1:]):
+        assert d1 > d0 + 5.0, f"returns from distinct distances: {returns}"
+        assert e1 < e0, f"farther, lower loss at the return: {returns}"
