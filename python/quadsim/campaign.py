@@ -457,6 +457,7 @@ def plot_summary(df, out) -> list[Path]:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullLocator
 
     d = df.copy()
     if "discharge_factor" not in d:
@@ -493,6 +494,15 @@ def plot_summary(df, out) -> list[Path]:
     a2.set_xlabel("discharge factor (1 nominal)")
     a2.set_ylabel("true thrust loss at the worst landing [-]")
     a2.set_title("Thrust loss at the worst landing of each mission", fontsize=11)
+    if len(factors) > 1 and factors[0] > 0 and factors[-1] / factors[0] >= 4:
+        # A sweep over a decade: a logarithmic axis keeps the fine steps near the nominal
+        # discharge apart.
+        ticks = [f for f in (1, 1.5, 2, 3, 5, 7, 10, 15, 20, 50, 100)
+                 if factors[0] <= f <= factors[-1]]
+        for a in (a1, a2):
+            a.set_xscale("log")
+            a.xaxis.set_minor_locator(NullLocator())
+            a.set_xticks(ticks, [f"{t:g}" for t in ticks])
     for a in (a1, a2):
         a.grid(alpha=0.3)
         a.legend(fontsize=8, loc="best")

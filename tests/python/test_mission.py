@@ -203,13 +203,15 @@ def fly(controller: dict, plant: dict | None = None, t_max: float = 2600.0,
     with CoSimulation(fmus, parameters=params, order=["controller", "plant"]) as sim:
         watch = Watch(sim)
         t_stop = None
-        while sim.time < t_max - 1e-9:
+        # The runner's clock sums h at every step: after many steps it may stand a rounding
+        # error short of t_max, where the next run would do no step. Half a step is "there".
+        while t_max - sim.time > H / 2:
             t_end = min(sim.time + chunk, t_max)
             if t_stop is not None:
                 t_end = min(t_end, t_stop)
             tab = sim.run(t_end, H, RECORD, every=EVERY, callback=watch)
             parts.append(tab if not parts else {k: v[1:] for k, v in tab.items()})
-            if t_stop is not None and sim.time >= t_stop - 1e-9:
+            if t_stop is not None and t_stop - sim.time <= H / 2:
                 break
             if t_stop is None and stop is not None and stop(watch):
                 t_stop = sim.time + settle
@@ -507,3 +509,49 @@ def test_far_survey_returns_at_a_lower_loss_the_farther_it_is(far):
     for (d0, e0), (d1, e1) in zip(returns, returns[1:]):
         assert d1 > d0 + 5.0, f"returns from distinct distances: {returns}"
         assert e1 < e0, f"farther, lower loss at the return: {returns}"
+
+
+def test_far_survey_at_the_largest_factor_of_the_sweep_lands_every_cycle_on_the_pad(fmus):
+    """The robustness campaign of docs/results.md ("At real scale"): on the far survey every
+    cycle lands on the pad up to 1.8 times the nominal discharge (the paper: about 1.7)."""
+    from quadsim.scenarios import area_parameters
+
+    sv = start_values("QuadController")
+    m = fly({"trajectory": 1, **area_parameters(1, "far")}, {"battery.discharge_factor": 1.8},
+            t_max=1400.0)
+    landings = m.landings()
+    print(f"far survey at 1.8 x: landings at {[round(s.t, 1) for s in landings]} s, "
+          f"{[round(s.pad_distance() * 100, 2) for s in landings]} cm from the pad, SOE "
+          f"{[round(s.s['battery.soe'], 3) for s in landings]}")
+    assert len(landings) >= 3
+    for s in landings:
+        assert s.frm == 3 and not s.j_to
+        assert s.pad_distance() <= float(sv["r_t"])
+    assert np.all(m.col("controller.mission_status") == 0)
+    assert not np.any(m.col("plant.crashed"))
+
+
+def test_far_survey_beyond_it_lands_in_place_softly(fmus):
+    """At 2.2 times the first return does not reach the pad: the thrust-reserve check lands
+    the vehicle where it is (j = 1, mission_status 2) before the thrust runs out; no crash,
+    never an empty battery in flight."""
+    from quadsim.scenarios import area_parameters
+
+    sv, pv = start_values("QuadController"), start_values("QuadPlant")
+    m = fly({"trajectory": 1, **area_parameters(1, "far")}, {"battery.discharge_factor": 2.2},
+            t_max=600.0, stop=landed_once, settle=5.0)
+    landings = m.landings()
+    assert len(landings) == 1
+    l = landings[0]
+    print(f"far survey at 2.2 x: landed in place at t = {l.t:.1f} s, "
+          f"{l.pad_distance():.1f} m from the pad, true loss {l.s['thrust_loss']:.3f}, "
+          f"SOE {l.s['battery.soe']:.3f}")
+    assert l.j_to and l.frm == 3
+    assert l.pad_distance() > float(pv["pad.radius"])
+    assert m.col("controller.mission_status")[-1] == 2
+    assert m.col("plant.charge_count")[-1] == 0
+    assert not np.any(m.col("plant.crashed"))
+    airborne = m.col("plant.on_ground") == 0
+    assert np.all(m.col("plant.battery.soe")[airborne] > 0.0)
+    # Landed while full thrust still carries the weight.
+    assert l.s["thrust_loss"] < 1.0 - float(sv["mass"]) * float(sv["g"]) / float(sv["thrust_max"])
