@@ -189,7 +189,7 @@ def fly(scenario: str, code: int, lengths: Lengths = FULL, gust: Gust | None = N
             # pieces of 0.25 s, at most lengths.battery seconds.
             t_end = lengths.settle + lengths.battery
             pieces = [a]
-            while t_end - sim.time > H / 2:  # the summed clock may stop a rounding short
+            while sim.time < t_end - 1e-9:
                 b = sim.run(min(sim.time + 0.25, t_end), H, RECORD, every=every)
                 pieces.append({k: v[1:] for k, v in b.items()})
                 if b["plant.thrust_loss"][-1] >= BATTERY_END:

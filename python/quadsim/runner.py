@@ -184,6 +184,9 @@ class CoSimulation:
         # The Jacobi scheme keeps libcosim's clock: integer nanoseconds, converted to seconds
         # at each communication point, so that both pass the FMUs the same h, bit for bit.
         self._time_ns = round(self.start_time * 1e9)
+        # The Gauss-Seidel clock counts steps: the k-th step of size h since the last change
+        # of h starts at base + k h, so no rounding accumulates over a long mission.
+        self._h, self._base, self._k = None, self.start_time, 0
         try:
             for name, path in self.fmus.items():
                 self.units[name] = self._instantiate(name, Path(path))
@@ -273,14 +276,16 @@ class CoSimulation:
                 self._check(u, "fmi2DoStep", u.slave.doStep, t0, t1 - t0)
             self.time = t1
             return
-        else:
-            for n in self.order:
-                u = self.units[n]
-                for l in self.links:
-                    if l.dst is u:
-                        l.move()
-                self._check(u, "fmi2DoStep", u.slave.doStep, self.time, h)
-        self.time += h
+        if h != self._h:
+            self._h, self._base, self._k = h, self.time, 0
+        for n in self.order:
+            u = self.units[n]
+            for l in self.links:
+                if l.dst is u:
+                    l.move()
+            self._check(u, "fmi2DoStep", u.slave.doStep, self.time, h)
+        self._k += 1
+        self.time = self._base + self._k * h
 
     def run(self, t_end: float, h: float, record: Iterable[str] = (), every: int = 1,
             callback: Callable | None = None) -> Table:

@@ -203,15 +203,13 @@ def fly(controller: dict, plant: dict | None = None, t_max: float = 2600.0,
     with CoSimulation(fmus, parameters=params, order=["controller", "plant"]) as sim:
         watch = Watch(sim)
         t_stop = None
-        # The runner's clock sums h at every step: after many steps it may stand a rounding
-        # error short of t_max, where the next run would do no step. Half a step is "there".
-        while t_max - sim.time > H / 2:
+        while sim.time < t_max - 1e-9:
             t_end = min(sim.time + chunk, t_max)
             if t_stop is not None:
                 t_end = min(t_end, t_stop)
             tab = sim.run(t_end, H, RECORD, every=EVERY, callback=watch)
             parts.append(tab if not parts else {k: v[1:] for k, v in tab.items()})
-            if t_stop is not None and t_stop - sim.time <= H / 2:
+            if t_stop is not None and sim.time >= t_stop - 1e-9:
                 break
             if t_stop is None and stop is not None and stop(watch):
                 t_stop = sim.time + settle

@@ -284,11 +284,9 @@ def assert_same_mission(ref: dict, other: dict, label: str) -> dict:
     for k in ea:
         assert len(ea[k]) == len(eb[k]), f"{label}: {len(eb[k])} {k} events, the runner has {len(ea[k])}"
         dt = np.abs(ea[k] - eb[k])
-        # At most one sample apart, on clocks that round differently: the runner's sums h at
-        # every step, off by up to half an ulp of t per step by time t (1.6e-8 s at 546 s);
-        # a master counting nanoseconds rounds to 1 ns.
-        clock = (ea[k] / H) * np.spacing(ea[k]) / 2 + 1e-9
-        assert np.all(dt <= SAMPLE + clock), f"{label}: {k} times {eb[k]} vs the runner's {ea[k]}"
+        # At most one sample apart. The runner counts steps, libcosim nanoseconds: the
+        # times differ by rounding only (545.85 - 545.8 is 0.0500000000000682 in binary).
+        assert dt.max(initial=0.0) <= SAMPLE + 1e-9, f"{label}: {k} times {eb[k]} vs the runner's {ea[k]}"
     # Estimate at each return start.
     est_a = np.asarray(ref["controller.thrust_loss_est"])
     est_b = np.interp(ref["time"], other["time"], other["controller.thrust_loss_est"])
