@@ -33,6 +33,7 @@ from fmpy import read_model_description
 
 from quadsim.fmus import fmu_path
 from quadsim.runner import CoSimulation
+from quadsim.scenarios import area_parameters
 
 H = 0.002
 EVERY = 25
@@ -435,19 +436,20 @@ def test_python_calibration_matches_the_shipped_one(fmus, tmp_path):
 
 # -- a survey of real size (issue 13) -------------------------------------------------------
 
+#: The far lawnmower (``quadsim.scenarios``, area ``far``): 60 m x 40 m, near edge 20 m from
+#: the pad, far corners 82 m away.
+FAR_LAWNMOWER = {"trajectory": 1, **area_parameters(1, "far")}
+
+
 def resumed_twice(w: Watch) -> bool:
     return w.resumes_after_recharge >= 2
 
 
 @pytest.fixture(scope="module")
 def far(fmus):
-    """The far lawnmower (``quadsim.scenarios``, area ``far``: 60 m x 40 m, near edge 20 m
-    from the pad, far corners 82 m away) flown through fmpy until it has resumed the survey
-    after its second recharge: two battery cycles whose returns start from different
-    distances."""
-    from quadsim.scenarios import area_parameters
-
-    m = fly({"trajectory": 1, **area_parameters(1, "far")}, t_max=1500.0, stop=resumed_twice)
+    """The far lawnmower flown through fmpy until it has resumed the survey after its second
+    recharge: two battery cycles whose returns start from different distances."""
+    m = fly(FAR_LAWNMOWER, t_max=1500.0, stop=resumed_twice)
     print(f"\nfar survey: {m.steps} steps ({m.steps * H:.0f} s) in {m.wall:.1f} s wall")
     return m
 
@@ -496,7 +498,8 @@ def test_far_survey_return_threshold_falls_with_the_distance_home(far):
     assert not np.any(rises), list(zip(d[has_nearer][rises][:5], dt_m[has_nearer][rises][:5]))
     print(f"far survey: dT_M {dt_m[0]:.4f} at {d[0]:.1f} m, {dt_m[-1]:.4f} at {d[-1]:.1f} m")
     assert d[0] < 25.0 and d[-1] > 75.0
-    assert dt_m[-1] < dt_m[0] - 0.01
+    # The distance term moves the threshold by more than the estimate's accuracy band.
+    assert dt_m[-1] < dt_m[0] - EST_ERROR_TRACKING
 
 
 def test_far_survey_returns_at_a_lower_loss_the_farther_it_is(far):
@@ -512,10 +515,8 @@ def test_far_survey_returns_at_a_lower_loss_the_farther_it_is(far):
 def test_far_survey_at_the_largest_factor_of_the_sweep_lands_every_cycle_on_the_pad(fmus):
     """The robustness campaign of docs/results.md ("At real scale"): on the far survey every
     cycle lands on the pad up to 1.8 times the nominal discharge (the paper: about 1.7)."""
-    from quadsim.scenarios import area_parameters
-
     sv = start_values("QuadController")
-    m = fly({"trajectory": 1, **area_parameters(1, "far")}, {"battery.discharge_factor": 1.8},
+    m = fly(FAR_LAWNMOWER, {"battery.discharge_factor": 1.8},
             t_max=1400.0)
     landings = m.landings()
     print(f"far survey at 1.8 x: landings at {[round(s.t, 1) for s in landings]} s, "
@@ -533,10 +534,8 @@ def test_far_survey_beyond_it_lands_in_place_softly(fmus):
     """At 2.2 times the first return does not reach the pad: the thrust-reserve check lands
     the vehicle where it is (j = 1, mission_status 2) before the thrust runs out; no crash,
     never an empty battery in flight."""
-    from quadsim.scenarios import area_parameters
-
     sv, pv = start_values("QuadController"), start_values("QuadPlant")
-    m = fly({"trajectory": 1, **area_parameters(1, "far")}, {"battery.discharge_factor": 2.2},
+    m = fly(FAR_LAWNMOWER, {"battery.discharge_factor": 2.2},
             t_max=600.0, stop=landed_once, settle=5.0)
     landings = m.landings()
     assert len(landings) == 1
